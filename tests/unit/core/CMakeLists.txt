@@ -1,0 +1,5 @@
+file(GLOB core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(src ${core_tests})
+  get_filename_component(name ${src} NAME_WE)
+  hullcast_add_test(NAME core_${name} SOURCES ${src} LIBS hullcast_core LABEL unit)
+endforeach()
