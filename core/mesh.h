@@ -65,11 +65,14 @@ struct TopologyReport {
   size_t inconsistent_edges = 0;   // two faces traversing the edge the same way
   size_t non_manifold_vertices = 0;
   size_t degenerate_faces = 0;     // repeated vertex index
+  // Faces with an index >= vertices. Invalid and degenerate faces are counted and
+  // otherwise left out of edges, components, fans and the Euler characteristic.
+  size_t invalid_faces = 0;
   size_t unreferenced_vertices = 0;
   size_t components = 0;           // connected by shared edges, over referenced vertices
   long euler_characteristic = 0;   // V - E + F over referenced vertices
   bool closed = false;
-  bool manifold = false;
+  bool manifold = false;           // also false when there are degenerate or invalid faces
   bool oriented = false;
   std::string ToString() const;
 };
