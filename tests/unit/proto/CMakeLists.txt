@@ -1,0 +1,5 @@
+file(GLOB proto_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(src ${proto_tests})
+  get_filename_component(name ${src} NAME_WE)
+  hullcast_add_test(NAME proto_${name} SOURCES ${src} LIBS hullcast_proto LABEL unit)
+endforeach()
