@@ -2,36 +2,14 @@
 
 #include <climits>
 #include <cmath>
-#include <mutex>
 #include <set>
 #include <string>
 #include <unordered_set>
 
-#include <google/protobuf/stubs/logging.h>
-
-#include "core/log.h"
+#include "core/transport.h"
 
 namespace hullcast::proto {
 namespace {
-
-// Protobuf logs parse problems (invalid UTF-8 in a string field, ...) through
-// its own handler, to stderr by default. Bad input is expected on a network
-// port, so those lines go to our logger at debug level instead; the caller
-// gets a Status and decides what to log.
-void ProtobufLogToSpdlog(google::protobuf::LogLevel level, const char* filename, int line,
-                         const std::string& message) {
-  auto logger = Log("core");
-  if (level >= google::protobuf::LOGLEVEL_FATAL) {
-    logger->critical("protobuf {}:{}: {}", filename, line, message);
-  } else {
-    logger->debug("protobuf {}:{}: {}", filename, line, message);
-  }
-}
-
-void RouteProtobufLogsOnce() {
-  static std::once_flag once;
-  std::call_once(once, [] { google::protobuf::SetLogHandler(&ProtobufLogToSpdlog); });
-}
 
 Status Invalid(std::string_view type, const std::string& what) {
   return InvalidArgumentError(std::string(type) + ": " + what);
@@ -73,18 +51,7 @@ Status CheckSchemaVersion(uint32_t version, std::string_view type_name) {
 }
 
 Status ParseInto(std::string_view bytes, google::protobuf::Message* message) {
-  RouteProtobufLogsOnce();
-  message->Clear();
-  if (bytes.size() > static_cast<size_t>(INT_MAX)) {
-    return InvalidArgumentError(message->GetTypeName() + ": " + std::to_string(bytes.size()) +
-                                " bytes exceed protobuf's 2 GiB limit");
-  }
-  if (!message->ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
-    message->Clear();
-    return DataLossError(message->GetTypeName() + ": malformed or truncated protobuf (" +
-                         std::to_string(bytes.size()) + " bytes)");
-  }
-  return Status::Ok();
+  return transport::ParseProto(bytes, message);
 }
 
 Status ValidateRigid(const v1::Rigid3& m) {
