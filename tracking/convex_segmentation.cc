@@ -1,0 +1,578 @@
+#include "tracking/convex_segmentation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "core/clock.h"
+#include "tracking/eccentricity.h"
+#include "tracking/mesh_graph.h"
+#include "tracking/point_index.h"
+#include "tracking/ray_scene.h"
+
+namespace hullcast::tracking {
+
+Status SegmentationOptions::Validate() const {
+  if (!(target_edge_length >= 0.0) || !std::isfinite(target_edge_length)) {
+    return InvalidArgumentError("segmentation: target_edge_length must be >= 0");
+  }
+  if (target_edge_length == 0.0 && target_vertices < 8) {
+    return InvalidArgumentError("segmentation: target_vertices must be >= 8");
+  }
+  if (!(epsilon_factor > 0.0)) return InvalidArgumentError("segmentation: epsilon_factor must be > 0");
+  if (!(epsilon >= 0.0) || !std::isfinite(epsilon)) return InvalidArgumentError("segmentation: epsilon must be >= 0");
+  if (!(visibility_margin_edges >= 0.0)) return InvalidArgumentError("segmentation: visibility_margin_edges must be >= 0");
+  if (!(min_extent_epsilons >= 0.0)) return InvalidArgumentError("segmentation: min_extent_epsilons must be >= 0");
+  if (max_depth < 0 || max_depth > 8) return InvalidArgumentError("segmentation: max_depth must be in [0, 8]");
+  if (bridge_ring_samples < 1) return InvalidArgumentError("segmentation: bridge_ring_samples must be >= 1");
+  if (!(duplicate_overlap > 0.0 && duplicate_overlap <= 1.0)) {
+    return InvalidArgumentError("segmentation: duplicate_overlap must be in (0, 1]");
+  }
+  if (!(cover_overlap > 0.0 && cover_overlap <= 1.0)) {
+    return InvalidArgumentError("segmentation: cover_overlap must be in (0, 1]");
+  }
+  if (eccentricity_samples < 1) return InvalidArgumentError("segmentation: eccentricity_samples must be >= 1");
+  if (max_viewpoints < 1) return InvalidArgumentError("segmentation: max_viewpoints must be >= 1");
+  SimplifyOptions s = simplify;
+  s.target_edge_length = 1.0;  // set per mesh
+  HC_RETURN_IF_ERROR(s.Validate());
+  HC_RETURN_IF_ERROR(interior.Validate());
+  HC_RETURN_IF_ERROR(medial.Validate());
+  HC_RETURN_IF_ERROR(visibility.Validate());
+  return Status::Ok();
+}
+
+const char* SegmentKindName(SegmentKind kind) {
+  switch (kind) {
+    case SegmentKind::kConvexVolume: return "convex_volume";
+    case SegmentKind::kTipVolume: return "tip_volume";
+    case SegmentKind::kStub: return "stub";
+    case SegmentKind::kComponent: return "component";
+  }
+  return "unknown";
+}
+
+std::string SegmentationSummary::ToString() const {
+  std::ostringstream out;
+  out << "segments=" << segments << " V=" << input_vertices << " simplified_V=" << simplified_vertices
+      << " components=" << components << " medial_nodes=" << medial_nodes << " viewpoints=" << viewpoints
+      << " rejected=" << rejected_volumes << " duplicates=" << duplicates << " repeats=" << covered_repeats << " rays=" << rays
+      << " filled=" << filled_vertices << " eps=" << epsilon << " ms(simplify/interior/graph/segment/total)="
+      << ms_simplify << "/" << ms_interior << "/" << ms_graph << "/" << ms_segment << "/" << ms_total;
+  for (const auto& w : warnings) out << "\n  warning: " << w;
+  return out.str();
+}
+
+namespace {
+
+// A segment during the computation: medial nodes of the simplified mesh.
+struct NodeSegment {
+  std::vector<uint32_t> nodes;  // sorted
+  SegmentKind kind;
+  int depth;
+};
+
+class Segmenter {
+ public:
+  Segmenter(const TriangleMesh& mesh, const VertexGraph& vgraph, const MedialGraph& graph, const RayScene& scene,
+            const PointIndex& surface_index, const SegmentationOptions& options, double edge, double eps,
+            SegmentationSummary& summary)
+      : mesh_(mesh),
+        vgraph_(vgraph),
+        graph_(graph),
+        surface_index_(surface_index),
+        options_(options),
+        edge_(edge),
+        eps_(eps),
+        summary_(summary),
+        oracle_(mesh, scene, options.visibility_margin_edges * edge),
+        node_segments_(graph.num_nodes()) {}
+
+  // Algorithm 1: viewpoints in order of ρ until no node is free.
+  void Run(const std::vector<double>& rho) {
+    const size_t n = graph_.num_nodes();
+    std::vector<uint32_t> order(n);
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return rho[a] > rho[b]; });
+    std::vector<uint8_t> free(n, 1);
+    for (uint32_t w : order) {
+      if (!free[w]) continue;
+      if (summary_.viewpoints >= options_.max_viewpoints) {
+        summary_.warnings.push_back("stopped after max_viewpoints=" + std::to_string(options_.max_viewpoints) +
+                                    " viewpoints; remaining vertices were given their nearest segment");
+        break;
+      }
+      ++summary_.viewpoints;
+      VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle_, w, nullptr, options_.visibility);
+      free[w] = 0;
+      for (uint32_t x : vv.nodes) free[x] = 0;
+      if (vv.extent < options_.min_extent_epsilons * eps_) {
+        ++summary_.rejected_volumes;
+        continue;
+      }
+      Decompose(vv, 0, SegmentKind::kConvexVolume);
+    }
+    summary_.rays = oracle_.rays();
+  }
+
+  const std::vector<NodeSegment>& segments() const { return segments_; }
+
+ private:
+  // §2.4.3: tips = local maxima of the medial-tree distance plus occluding
+  // tips, non-maximum suppression within ε (or within the tip's medial ball,
+  // whichever is larger: a thick part's end has many maxima in one ball).
+  std::vector<uint32_t> FindTips(const VisibleVolume& vv) const {
+    std::vector<uint32_t> candidates;
+    for (uint32_t x : vv.nodes) {
+      const double dx = vv.distance[x];
+      if (dx < eps_) continue;
+      bool is_max = true;
+      for (uint32_t e = graph_.offsets[x]; e < graph_.offsets[x + 1] && is_max; ++e) {
+        const double dy = vv.distance[graph_.targets[e]];
+        if (std::isfinite(dy) && dy > dx) is_max = false;
+      }
+      if (is_max) candidates.push_back(x);
+    }
+    for (uint32_t x : vv.occluding_tips) {
+      if (vv.distance[x] >= eps_) candidates.push_back(x);
+    }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    std::sort(candidates.begin(), candidates.end(),
+              [&](uint32_t a, uint32_t b) { return vv.distance[a] > vv.distance[b]; });
+    std::vector<uint32_t> tips;
+    for (uint32_t x : candidates) {
+      bool keep = true;
+      for (uint32_t t : tips) {
+        const double r = std::max({eps_, graph_.radius[x], graph_.radius[t]});
+        if ((graph_.nodes[x] - graph_.nodes[t]).squaredNorm() < r * r) {
+          keep = false;
+          break;
+        }
+      }
+      if (keep) tips.push_back(x);
+    }
+    return tips;
+  }
+
+  // §2.5.1: the bridge between two ring vertices is a concavity deeper than ε
+  // when some point of it lies farther than ε outside the surface. The distance
+  // to the surface is taken to the nearest vertex (an overestimate by at most
+  // about half an edge, hence the half-edge allowance); the side from that
+  // vertex's normal, which is reliable because the nearest surface point's
+  // normal points at the query.
+  bool BridgeOutside(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    const Eigen::Vector3d d = b - a;
+    const double len = d.norm();
+    const double step = std::max(0.5 * eps_, 0.5 * edge_);
+    const int samples = static_cast<int>(std::floor(len / step));
+    const double limit = eps_ + 0.5 * edge_;
+    for (int i = 1; i <= samples; ++i) {
+      const Eigen::Vector3d p = a + d * (static_cast<double>(i) / (samples + 1));
+      double d2 = 0.0;
+      const uint32_t u = surface_index_.Nearest(p, &d2);
+      if (d2 <= limit * limit) continue;
+      if ((p - mesh_.positions[u]).dot(mesh_.normals[u]) > 0.0) return true;
+    }
+    return false;
+  }
+
+  std::vector<uint32_t> RingSamples(uint32_t node) const {
+    const auto& ring = graph_.rings[node];
+    std::vector<uint32_t> out;
+    const size_t want = static_cast<size_t>(options_.bridge_ring_samples);
+    if (ring.size() <= want) return ring;
+    for (size_t i = 0; i < want; ++i) out.push_back(ring[(i * ring.size()) / want]);
+    return out;
+  }
+
+  bool Compatible(uint32_t ta, uint32_t tb) const {
+    const std::vector<uint32_t> ra = RingSamples(ta), rb = RingSamples(tb);
+    for (uint32_t va : ra) {
+      for (uint32_t vb : rb) {
+        if (BridgeOutside(mesh_.positions[va], mesh_.positions[vb])) return false;
+      }
+    }
+    return true;
+  }
+
+  bool AllCompatible(const std::vector<uint32_t>& tips) const {
+    // Farthest pairs first: they are the likeliest to bridge a concavity.
+    std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> pairs;
+    for (size_t i = 0; i < tips.size(); ++i) {
+      for (size_t j = i + 1; j < tips.size(); ++j) {
+        pairs.push_back({(graph_.nodes[tips[i]] - graph_.nodes[tips[j]]).squaredNorm(), {tips[i], tips[j]}});
+      }
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& p : pairs) {
+      if (!Compatible(p.second.first, p.second.second)) return false;
+    }
+    return true;
+  }
+
+  void Emit(std::vector<uint32_t> nodes, SegmentKind kind, int depth) {
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    if (nodes.empty()) return;
+    // A repetition of an earlier segment (the recursion from a star's centre
+    // re-finds the limbs its earlier viewpoints found) is dropped.
+    std::vector<uint32_t> shared(segments_.size(), 0);
+    for (uint32_t x : nodes) {
+      for (uint32_t s : node_segments_[x]) ++shared[s];
+    }
+    for (size_t s = 0; s < segments_.size(); ++s) {
+      if (static_cast<double>(shared[s]) >= options_.duplicate_overlap * static_cast<double>(nodes.size())) {
+        ++summary_.duplicates;
+        return;
+      }
+    }
+    const uint32_t id = static_cast<uint32_t>(segments_.size());
+    for (uint32_t x : nodes) node_segments_[x].push_back(id);
+    segments_.push_back({std::move(nodes), kind, depth});
+  }
+
+  double ExtentOf(const std::vector<uint32_t>& nodes) const {
+    std::vector<uint32_t> surface;
+    for (uint32_t x : nodes) surface.insert(surface.end(), graph_.rings[x].begin(), graph_.rings[x].end());
+    std::sort(surface.begin(), surface.end());
+    surface.erase(std::unique(surface.begin(), surface.end()), surface.end());
+    return ApproximateDiameter(mesh_.positions, surface);
+  }
+
+  void Decompose(const VisibleVolume& vv, int depth, SegmentKind kind) {
+    const std::vector<uint32_t> tips = FindTips(vv);
+    if (tips.size() <= 1 || depth >= options_.max_depth || AllCompatible(tips)) {
+      Emit(vv.nodes, kind, depth);
+      return;
+    }
+    // Not convex: a visible volume from each tip, restricted to this volume.
+    const size_t n = graph_.num_nodes();
+    std::vector<uint8_t> inside(n, 0), covered(n, 0);
+    for (uint32_t x : vv.nodes) inside[x] = 1;
+    for (uint32_t t : tips) {
+      if (covered[t]) continue;
+      VisibleVolume sub = ComputeVisibleVolume(graph_, mesh_, oracle_, t, &inside, options_.visibility);
+      ++summary_.tip_volumes;
+      for (uint32_t x : sub.nodes) covered[x] = 1;
+      if (sub.extent < options_.min_extent_epsilons * eps_) continue;
+      if (sub.nodes.size() * 20 >= vv.nodes.size() * 19) {
+        // The tip sees (almost) the whole parent: recursing would not shrink it.
+        Emit(sub.nodes, SegmentKind::kTipVolume, depth + 1);
+      } else {
+        Decompose(sub, depth + 1, SegmentKind::kTipVolume);
+      }
+    }
+    // The stub: connected pieces of what no tip volume took.
+    std::vector<uint8_t> seen(n, 0);
+    for (uint32_t s : vv.nodes) {
+      if (covered[s] || seen[s]) continue;
+      std::vector<uint32_t> piece{s};
+      seen[s] = 1;
+      for (size_t i = 0; i < piece.size(); ++i) {
+        const uint32_t x = piece[i];
+        for (uint32_t e = graph_.offsets[x]; e < graph_.offsets[x + 1]; ++e) {
+          const uint32_t y = graph_.targets[e];
+          if (inside[y] && !covered[y] && !seen[y]) {
+            seen[y] = 1;
+            piece.push_back(y);
+          }
+        }
+      }
+      if (ExtentOf(piece) >= options_.min_extent_epsilons * eps_) Emit(std::move(piece), SegmentKind::kStub, depth);
+    }
+  }
+
+  const TriangleMesh& mesh_;
+  const VertexGraph& vgraph_;
+  const MedialGraph& graph_;
+  const PointIndex& surface_index_;
+  const SegmentationOptions& options_;
+  double edge_, eps_;
+  SegmentationSummary& summary_;
+  VisibilityOracle oracle_;
+  std::vector<NodeSegment> segments_;
+  std::vector<std::vector<uint32_t>> node_segments_;
+};
+
+// Cleans the input into something the later steps can rely on: faces with
+// out-of-range or repeated indices are dropped (with a warning).
+TriangleMesh CleanInput(const TriangleMesh& mesh, SegmentationSummary& summary) {
+  TriangleMesh clean;
+  clean.positions = mesh.positions;
+  size_t dropped = 0;
+  const size_t n = mesh.num_vertices();
+  for (const Triangle& t : mesh.faces) {
+    const bool in_range = t[0].value < n && t[1].value < n && t[2].value < n;
+    const bool distinct = t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+    bool finite = in_range;
+    if (in_range) {
+      for (const VertexId v : t) finite = finite && mesh.positions[v.value].allFinite();
+    }
+    if (in_range && distinct && finite) {
+      clean.faces.push_back(t);
+    } else {
+      ++dropped;
+    }
+  }
+  if (dropped > 0) {
+    summary.warnings.push_back("dropped " + std::to_string(dropped) +
+                               " faces with out-of-range, repeated or non-finite vertices");
+  }
+  return clean;
+}
+
+}  // namespace
+
+Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const SegmentationOptions& options) {
+  HC_RETURN_IF_ERROR(options.Validate());
+  const Stopwatch total;
+  SegmentationResult result;
+  SegmentationSummary& summary = result.summary;
+  summary.input_vertices = input.num_vertices();
+  summary.input_faces = input.num_faces();
+  result.primary.assign(input.num_vertices(), -1);
+
+  const TriangleMesh clean = CleanInput(input, summary);
+  if (clean.faces.empty()) {
+    summary.warnings.push_back("mesh has no valid faces: nothing to segment");
+    summary.ms_total = total.ElapsedMs();
+    return result;
+  }
+  const TopologyReport topo = AnalyzeTopology(clean);
+  summary.components = topo.components;
+  if (topo.boundary_edges > 0) {
+    summary.warnings.push_back("mesh is not closed (" + std::to_string(topo.boundary_edges) +
+                               " boundary edges): thickness rays may escape through holes");
+  }
+  if (topo.non_manifold_edges > 0 || topo.non_manifold_vertices > 0 || topo.inconsistent_edges > 0) {
+    summary.warnings.push_back("mesh is not manifold (" + std::to_string(topo.non_manifold_edges) +
+                               " non-manifold edges, " + std::to_string(topo.non_manifold_vertices) +
+                               " non-manifold vertices, " + std::to_string(topo.inconsistent_edges) +
+                               " inconsistently oriented edges): those vertices are not simplified");
+  }
+  if (topo.components > 1) {
+    summary.warnings.push_back("mesh has " + std::to_string(topo.components) +
+                               " connected components (several objects); each is segmented separately");
+  }
+
+  // 1. Simplification (§2.5.1).
+  Stopwatch watch;
+  SimplifyOptions simplify = options.simplify;
+  simplify.target_edge_length = options.target_edge_length;
+  if (simplify.target_edge_length <= 0.0) {
+    // Near-equilateral triangles, F ≈ 2V: area ≈ 2V · (√3/4) l².
+    const double area = clean.SurfaceArea();
+    simplify.target_edge_length =
+        std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(options.target_vertices)));
+  }
+  if (!(simplify.target_edge_length > 0.0) || !std::isfinite(simplify.target_edge_length)) {
+    summary.warnings.push_back("mesh has zero surface area: nothing to segment");
+    summary.ms_total = total.ElapsedMs();
+    return result;
+  }
+  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, SimplifyToEdgeLength(clean, simplify));
+  TriangleMesh& mesh = simplified.mesh;
+  summary.simplified_vertices = mesh.num_vertices();
+  summary.simplified_faces = mesh.num_faces();
+  summary.collapses = simplified.collapses;
+  const double edge = simplified.average_edge_length;
+  summary.average_edge_length = edge;
+  const double eps = options.epsilon > 0.0 ? options.epsilon : options.epsilon_factor * edge;
+  summary.epsilon = eps;
+  mesh.ComputeVertexNormals();
+  if (mesh.SignedVolume() < 0.0) {
+    // An inside-out mesh (clockwise faces): inward rays would leave the object.
+    for (auto& nrm : mesh.normals) nrm = -nrm;
+    summary.warnings.push_back("mesh is oriented inside out (negative volume); normals were flipped");
+  }
+  summary.ms_simplify = watch.ElapsedMs();
+
+  // 2. Interior points (§2.4.1).
+  watch.Reset();
+  HC_ASSIGN_OR_RETURN(RayScene scene, RayScene::Build(mesh.positions, mesh.faces));
+  const VertexGraph vgraph = BuildVertexGraph(mesh);
+  const InteriorPoints interior = ComputeInteriorPoints(mesh, vgraph, scene, options.interior);
+  if (interior.misses * 10 > mesh.num_vertices()) {
+    summary.warnings.push_back(std::to_string(interior.misses) + " of " + std::to_string(mesh.num_vertices()) +
+                               " thickness rays found no surface (open mesh or wrong orientation)");
+  }
+  summary.ms_interior = watch.ElapsedMs();
+
+  // 3. Medial graph and surface rings.
+  watch.Reset();
+  const PointIndex surface_index(mesh.positions);
+  const MedialGraph graph = BuildMedialGraph(vgraph, interior, surface_index, edge, options.medial);
+  summary.medial_nodes = graph.num_nodes();
+  summary.medial_edges = graph.targets.size() / 2;
+  // ρ (§2.5.2): the eccentricity of a node is the mean over its vertices.
+  const std::vector<double> ecc = GeodesicEccentricity(vgraph, options.eccentricity_samples);
+  std::vector<double> rho(graph.num_nodes(), 0.0);
+  std::vector<uint32_t> members(graph.num_nodes(), 0);
+  for (size_t v = 0; v < mesh.num_vertices(); ++v) {
+    rho[graph.node_of_vertex[v]] += ecc[v];
+    ++members[graph.node_of_vertex[v]];
+  }
+  for (size_t i = 0; i < rho.size(); ++i) rho[i] /= std::max<uint32_t>(1, members[i]);
+  summary.ms_graph = watch.ElapsedMs();
+
+  // 4. Visible volumes and their decomposition (§2.4.2–2.4.3).
+  watch.Reset();
+  Segmenter segmenter(mesh, vgraph, graph, scene, surface_index, options, edge, eps, summary);
+  segmenter.Run(rho);
+
+  // 5. Segments on the simplified surface, the primary segment of each vertex
+  // (the segment of the medial ball that touches it most closely: the node
+  // minimising |v - x| - r_x), and coverage of what no volume reached.
+  const size_t nv = mesh.num_vertices();
+  std::vector<NodeSegment> node_segments;
+  {
+    // Greedy cover, smallest first (§3.4.1 applied to one frame).
+    const auto& all = segmenter.segments();
+    std::vector<std::vector<uint32_t>> verts(all.size());
+    for (size_t s = 0; s < all.size(); ++s) {
+      for (uint32_t x : all[s].nodes) verts[s].insert(verts[s].end(), graph.rings[x].begin(), graph.rings[x].end());
+      std::sort(verts[s].begin(), verts[s].end());
+      verts[s].erase(std::unique(verts[s].begin(), verts[s].end()), verts[s].end());
+    }
+    std::vector<size_t> order(all.size());
+    std::iota(order.begin(), order.end(), size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return verts[a].size() < verts[b].size(); });
+    std::vector<uint8_t> covered(nv, 0);
+    std::vector<uint8_t> keep(all.size(), 0);
+    for (size_t s : order) {
+      size_t already = 0;
+      for (uint32_t v : verts[s]) already += covered[v];
+      if (static_cast<double>(already) >= options.cover_overlap * static_cast<double>(verts[s].size())) {
+        ++summary.covered_repeats;
+        continue;
+      }
+      keep[s] = 1;
+      for (uint32_t v : verts[s]) covered[v] = 1;
+    }
+    for (size_t s = 0; s < all.size(); ++s) {
+      if (keep[s]) node_segments.push_back(all[s]);  // discovery order kept: ids follow the viewpoints
+    }
+  }
+  std::vector<std::vector<uint32_t>> seg_vertices(node_segments.size());
+  std::vector<int32_t> primary(nv, -1);
+  std::vector<double> best(nv, std::numeric_limits<double>::infinity());
+  std::vector<size_t> best_size(nv, 0);
+  for (size_t s = 0; s < node_segments.size(); ++s) {
+    auto& sv = seg_vertices[s];
+    const size_t size = node_segments[s].nodes.size();
+    for (uint32_t x : node_segments[s].nodes) {
+      for (uint32_t v : graph.rings[x]) {
+        sv.push_back(v);
+        const double score = (mesh.positions[v] - graph.nodes[x]).norm() - graph.radius[x];
+        // Ties (one node in overlapping segments) go to the smaller segment.
+        if (score < best[v] - 1e-12 || (score <= best[v] + 1e-12 && size < best_size[v])) {
+          best[v] = score;
+          best_size[v] = size;
+          primary[v] = static_cast<int32_t>(s);
+        }
+      }
+    }
+    std::sort(sv.begin(), sv.end());
+    sv.erase(std::unique(sv.begin(), sv.end()), sv.end());
+  }
+  std::vector<SegmentKind> kinds;
+  std::vector<int> depths;
+  for (const auto& s : node_segments) {
+    kinds.push_back(s.kind);
+    depths.push_back(s.depth);
+  }
+  std::vector<std::vector<uint32_t>> seg_nodes;
+  for (const auto& s : node_segments) seg_nodes.push_back(s.nodes);
+  // Uncovered vertices: breadth-first from covered ones along mesh edges, so
+  // each joins the segment of its nearest covered vertex on the surface.
+  {
+    std::deque<uint32_t> queue;
+    for (uint32_t v = 0; v < nv; ++v) {
+      if (primary[v] >= 0) queue.push_back(v);
+    }
+    while (!queue.empty()) {
+      const uint32_t v = queue.front();
+      queue.pop_front();
+      for (uint32_t e = vgraph.offsets[v]; e < vgraph.offsets[v + 1]; ++e) {
+        const uint32_t w = vgraph.targets[e];
+        if (primary[w] < 0) {
+          primary[w] = primary[v];
+          seg_vertices[primary[w]].push_back(w);
+          ++summary.filled_vertices;
+          queue.push_back(w);
+        }
+      }
+    }
+    // Components that no segment touches (too small for a visible volume, or
+    // cut off by max_viewpoints) become segments of their own.
+    uint32_t num_comp = 0;
+    const std::vector<uint32_t> comp = ConnectedComponents(vgraph, &num_comp);
+    std::vector<int32_t> comp_segment(num_comp, -1);
+    size_t tiny = 0;
+    for (uint32_t v = 0; v < nv; ++v) {
+      if (primary[v] >= 0) continue;
+      int32_t& s = comp_segment[comp[v]];
+      if (s < 0) {
+        s = static_cast<int32_t>(seg_vertices.size());
+        seg_vertices.emplace_back();
+        seg_nodes.emplace_back();
+        kinds.push_back(SegmentKind::kComponent);
+        depths.push_back(0);
+        ++tiny;
+      }
+      primary[v] = s;
+      seg_vertices[s].push_back(v);
+      seg_nodes[s].push_back(graph.node_of_vertex[v]);
+    }
+    if (tiny > 0) {
+      summary.warnings.push_back(std::to_string(tiny) + " component(s) too small for a visible volume (extent < " +
+                                 std::to_string(options.min_extent_epsilons) + " eps) kept as one segment each");
+    }
+    for (auto& sv : seg_vertices) {
+      std::sort(sv.begin(), sv.end());
+      sv.erase(std::unique(sv.begin(), sv.end()), sv.end());
+    }
+  }
+  summary.ms_segment = watch.ElapsedMs();
+
+  // 6. Back to the input mesh: each input vertex follows the vertex it was
+  // collapsed into (or, if no face used it, the nearest simplified vertex).
+  std::vector<uint32_t> simple_of_input(input.num_vertices());
+  for (size_t v = 0; v < input.num_vertices(); ++v) {
+    const VertexId s = simplified.vertex_of_input[v];
+    if (s.valid()) {
+      simple_of_input[v] = s.value;
+    } else {
+      simple_of_input[v] = input.positions[v].allFinite() ? surface_index.Nearest(input.positions[v]) : 0;
+    }
+  }
+  std::vector<std::vector<uint32_t>> inputs_of_simple(nv);
+  for (size_t v = 0; v < input.num_vertices(); ++v) inputs_of_simple[simple_of_input[v]].push_back(static_cast<uint32_t>(v));
+  result.segments.resize(seg_vertices.size());
+  for (size_t s = 0; s < seg_vertices.size(); ++s) {
+    Segment& seg = result.segments[s];
+    seg.kind = kinds[s];
+    seg.depth = depths[s];
+    for (uint32_t v : seg_vertices[s]) {
+      for (uint32_t iv : inputs_of_simple[v]) seg.vertices.push_back(VertexId(iv));
+    }
+    std::sort(seg.vertices.begin(), seg.vertices.end());
+    for (const VertexId v : seg.vertices) seg.centroid += input.positions[v.value];
+    if (!seg.vertices.empty()) seg.centroid /= static_cast<double>(seg.vertices.size());
+    seg.extent = ApproximateDiameter(mesh.positions, seg_vertices[s]);
+    std::vector<uint32_t> nodes = seg_nodes[s];
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    for (uint32_t x : nodes) seg.medial_points.push_back(graph.nodes[x]);
+  }
+  for (size_t v = 0; v < input.num_vertices(); ++v) result.primary[v] = primary[simple_of_input[v]];
+  summary.segments = result.segments.size();
+  summary.ms_total = total.ElapsedMs();
+  return result;
+}
+
+}  // namespace hullcast::tracking

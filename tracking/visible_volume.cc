@@ -1,0 +1,140 @@
+#include "tracking/visible_volume.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <utility>
+
+namespace hullcast::tracking {
+
+Status VisibleVolumeOptions::Validate() const {
+  if (!(max_blocked_fraction >= 0.0 && max_blocked_fraction < 1.0)) {
+    return InvalidArgumentError("visible volume: max_blocked_fraction must be in [0, 1)");
+  }
+  return Status::Ok();
+}
+
+VisibilityOracle::VisibilityOracle(const TriangleMesh& mesh, const RayScene& scene, double margin)
+    : mesh_(mesh), scene_(scene), margin_(margin), tested_(mesh.num_vertices(), 0), blocked_(mesh.num_vertices(), 0) {}
+
+void VisibilityOracle::SetViewpoint(const Eigen::Vector3d& viewpoint) {
+  viewpoint_ = viewpoint;
+  if (++generation_ == 0) {  // wrapped: reset the stamps
+    std::fill(tested_.begin(), tested_.end(), 0);
+    generation_ = 1;
+  }
+}
+
+bool VisibilityOracle::Blocked(uint32_t vertex) {
+  if (tested_[vertex] != generation_) {
+    tested_[vertex] = generation_;
+    blocked_[vertex] = scene_.Occluded(viewpoint_, mesh_.positions[vertex], margin_) ? 1 : 0;
+    ++rays_;
+  }
+  return blocked_[vertex] != 0;
+}
+
+size_t VisibilityOracle::CountBlocked(const std::vector<uint32_t>& ring) {
+  pending_.clear();
+  targets_.clear();
+  for (uint32_t v : ring) {
+    if (tested_[v] != generation_) {
+      pending_.push_back(v);
+      targets_.push_back(mesh_.positions[v]);
+    }
+  }
+  if (!pending_.empty()) {
+    scene_.OccludedBatch(viewpoint_, targets_, margin_, result_);
+    for (size_t i = 0; i < pending_.size(); ++i) {
+      tested_[pending_[i]] = generation_;
+      blocked_[pending_[i]] = result_[i];
+    }
+    rays_ += pending_.size();
+  }
+  size_t count = 0;
+  for (uint32_t v : ring) count += blocked_[v];
+  return count;
+}
+
+double ApproximateDiameter(const std::vector<Eigen::Vector3d>& positions, const std::vector<uint32_t>& vertices) {
+  if (vertices.size() < 2) return 0.0;
+  auto farthest = [&](const Eigen::Vector3d& from) {
+    double best = -1.0;
+    uint32_t arg = vertices[0];
+    for (uint32_t v : vertices) {
+      const double d = (positions[v] - from).squaredNorm();
+      if (d > best) {
+        best = d;
+        arg = v;
+      }
+    }
+    return std::make_pair(arg, std::sqrt(best));
+  };
+  const uint32_t a = farthest(positions[vertices[0]]).first;
+  return farthest(positions[a]).second;
+}
+
+VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh& mesh, VisibilityOracle& oracle,
+                                   uint32_t viewpoint, const std::vector<uint8_t>* allowed,
+                                   const VisibleVolumeOptions& options) {
+  const size_t n = graph.num_nodes();
+  VisibleVolume vv;
+  vv.viewpoint = viewpoint;
+  vv.distance.assign(n, std::numeric_limits<double>::infinity());
+  if (viewpoint >= n) return vv;
+  oracle.SetViewpoint(graph.nodes[viewpoint]);
+
+  // Dijkstra that expands only from members: a node is tested when it is
+  // settled (its shortest path through visible nodes is final); an occluded
+  // node is not expanded, which chops its branch of the medial tree.
+  std::vector<uint32_t> parent(n, UINT32_MAX);
+  std::vector<uint8_t> settled(n, 0), has_occluded_child(n, 0);
+  using Item = std::pair<double, uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  vv.distance[viewpoint] = 0.0;
+  queue.emplace(0.0, viewpoint);
+  std::vector<uint32_t> surface;
+  while (!queue.empty()) {
+    const auto [d, x] = queue.top();
+    queue.pop();
+    if (settled[x] || d > vv.distance[x]) continue;
+    settled[x] = 1;
+    if (x != viewpoint) {
+      const auto& ring = graph.rings[x];
+      const size_t hidden = oracle.CountBlocked(ring);
+      if (static_cast<double>(hidden) > options.max_blocked_fraction * static_cast<double>(ring.size())) {
+        ++vv.occluded;
+        vv.distance[x] = std::numeric_limits<double>::infinity();
+        if (parent[x] != UINT32_MAX) has_occluded_child[parent[x]] = 1;
+        continue;
+      }
+    }
+    vv.nodes.push_back(x);
+    surface.insert(surface.end(), graph.rings[x].begin(), graph.rings[x].end());
+    for (uint32_t e = graph.offsets[x]; e < graph.offsets[x + 1]; ++e) {
+      const uint32_t y = graph.targets[e];
+      if (settled[y] || (allowed && !(*allowed)[y])) continue;
+      const double nd = d + graph.lengths[e];
+      if (nd < vv.distance[y]) {
+        vv.distance[y] = nd;
+        parent[y] = x;
+        queue.emplace(nd, y);
+      }
+    }
+  }
+  // Tentative distances of never-settled nodes are not part of the volume.
+  for (uint32_t i = 0; i < n; ++i) {
+    if (!settled[i]) vv.distance[i] = std::numeric_limits<double>::infinity();
+  }
+  for (uint32_t x : vv.nodes) {
+    if (has_occluded_child[x]) vv.occluding_tips.push_back(x);
+  }
+  std::sort(surface.begin(), surface.end());
+  surface.erase(std::unique(surface.begin(), surface.end()), surface.end());
+  vv.surface = std::move(surface);
+  vv.extent = ApproximateDiameter(mesh.positions, vv.surface);
+  return vv;
+}
+
+}  // namespace hullcast::tracking

@@ -1,0 +1,76 @@
+// The visible volume from a viewpoint (§2.4.2): grown over the medial graph
+// along shortest paths from the viewpoint (the *medial tree*); a node joins
+// when every vertex of its surface ring is visible from the viewpoint. A node
+// whose ring is partly hidden is an *occluding tip*: the tree is chopped there.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/mesh.h"
+#include "core/status.h"
+#include "tracking/medial_graph.h"
+#include "tracking/ray_scene.h"
+
+namespace hullcast::tracking {
+
+// Visibility of surface vertices from one viewpoint, cached: the rings of
+// neighbouring nodes overlap heavily, so each vertex is tested once per
+// viewpoint, and the untested vertices of a ring go to Embree as one batch.
+class VisibilityOracle {
+ public:
+  // `margin`: hits closer than this to the target vertex do not count (the
+  // faces around the vertex itself, grazing rays at its rim).
+  VisibilityOracle(const TriangleMesh& mesh, const RayScene& scene, double margin);
+  void SetViewpoint(const Eigen::Vector3d& viewpoint);
+  const Eigen::Vector3d& viewpoint() const { return viewpoint_; }
+  // Number of vertices of `ring` hidden from the viewpoint.
+  size_t CountBlocked(const std::vector<uint32_t>& ring);
+  bool Blocked(uint32_t vertex);
+  size_t rays() const { return rays_; }
+
+ private:
+  const TriangleMesh& mesh_;
+  const RayScene& scene_;
+  double margin_;
+  Eigen::Vector3d viewpoint_ = Eigen::Vector3d::Zero();
+  uint32_t generation_ = 0;
+  std::vector<uint32_t> tested_;  // generation in which the vertex was tested
+  std::vector<uint8_t> blocked_;
+  std::vector<uint32_t> pending_;
+  std::vector<Eigen::Vector3d> targets_;
+  std::vector<uint8_t> result_;
+  size_t rays_ = 0;
+};
+
+struct VisibleVolumeOptions {
+  // Share of a ring's vertices that may be hidden before the node counts as
+  // occluded: reconstructed surfaces are noisy and a single bump should not
+  // chop a limb. 0 is the thesis' rule (every vertex visible).
+  double max_blocked_fraction = 0.05;
+  Status Validate() const;
+};
+
+struct VisibleVolume {
+  uint32_t viewpoint = 0;
+  std::vector<uint32_t> nodes;           // members, in order of medial-tree distance (viewpoint first)
+  std::vector<uint32_t> occluding_tips;  // members whose child in the tree was occluded
+  size_t occluded = 0;                   // nodes tested and found occluded
+  std::vector<double> distance;          // per graph node: medial-tree distance (+inf outside)
+  std::vector<uint32_t> surface;         // union of the members' rings, sorted
+  double extent = 0.0;                   // approximate diameter of `surface`
+};
+
+// Grows the volume from `viewpoint`, visiting only nodes with allowed[node] != 0
+// when `allowed` is given (the recursion of §2.4.3 stays inside the parent volume).
+VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh& mesh, VisibilityOracle& oracle,
+                                   uint32_t viewpoint, const std::vector<uint8_t>* allowed,
+                                   const VisibleVolumeOptions& options);
+
+// Approximate diameter of a vertex set: two farthest-point sweeps (at least half
+// the true diameter, usually within a few percent of it).
+double ApproximateDiameter(const std::vector<Eigen::Vector3d>& positions, const std::vector<uint32_t>& vertices);
+
+}  // namespace hullcast::tracking
