@@ -1,0 +1,152 @@
+// Hardware in the loop (issue 3, DESIGN.md §7): every simulated camera is served
+// as a GigE Vision device by Aravis' GV fake camera (arv_gv_fake_camera_new_full)
+// on its own loopback address (127.0.0.2, .3, …; deploy/loopback-aliases adds
+// them to `lo`), with a stable serial number ("HC-SIM-00"…). A receiver — the
+// capture daemon, arv-viewer, arv-camera-test — reaches it through exactly the
+// GVCP/GVSP code path of a real camera.
+//
+// What a camera shows: the fake camera calls our fill-pattern callback for every
+// frame it sends; the callback maps the trigger it answered to a scene frame
+// index and copies that instant's rendered view into the buffer, converted to the
+// PixelFormat the receiver chose (Mono8, Mono16, Bayer 8, RGB8) and cut to its
+// region. Trigger index → scene frame: software trigger and free run count the
+// camera's own frames (0, 1, 2, … over the whole serve); Line0 counts the pulses
+// of the studio's sync generator, shared by all cameras (the real room's sync
+// box), so every camera triggered by pulse p shows scene frame p. Each frame is
+// logged in the TriggerRecord (in process, and as JSON Lines with
+// ServeOptions::trigger_log), keyed by the GVSP frame id the receiver sees.
+//
+// Known limits of Aravis 0.8.26's fake camera and what we do about them:
+//  - It checks its trigger register on a fixed time grid (1 / trigger frequency,
+//    25 Hz by default) and holds only one pending software trigger; we raise the
+//    grid to ServeOptions::trigger_poll_hz. A receiver must wait for frame n
+//    before it fires trigger n + 1 (a real camera also ignores triggers while busy).
+//  - It has no trigger input line: with TriggerSource = Line0 it sends nothing.
+//    Our sync generator emulates the line: on a pulse it briefly sets the device's
+//    TriggerSource register to Software and fires TriggerSoftware; the fill
+//    callback (on the device's own thread, which also serves GVCP) restores Line0.
+//    A receiver reading TriggerSource during that window (≤ one grid period) sees
+//    "Software".
+//  - Inside the callback arv_buffer_get_data reports size 0 (the received size),
+//    so the buffer's capacity is tracked from the payload at stream start.
+//  - Frame ids start near 65400 and wrap 65535 → 1 (GVSP 16-bit block ids).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/status.h"
+#include "simulator/fault.h"
+#include "simulator/gv_frame_source.h"
+#include "simulator/gv_pixel.h"
+#include "simulator/gv_trigger_record.h"
+
+namespace hullcast::sim {
+
+class Studio;
+
+struct GvCameraSpec {
+  std::string id;       // "cam00": the studio config's camera id
+  std::string address;  // "127.0.0.2": an address some interface carries
+  std::string serial;   // "HC-SIM-00": DeviceSerialNumber, stable over runs
+  GvPixelFormat pixel_format = GvPixelFormat::kRGB8;  // power-on PixelFormat
+};
+
+// Options of the served room, from the studio config (FromConfig) or set directly.
+struct ServeOptions {
+  // Camera i (i < number of cameras of the frame source) uses cameras[i] when
+  // given; otherwise address = first_address + i (last octet), serial =
+  // serial_prefix + two digits, id = the frame source's camera id.
+  std::vector<GvCameraSpec> cameras;
+  std::string first_address = "127.0.0.2";
+  std::string serial_prefix = "HC-SIM-";
+  std::string pixel_format = "RGB8";  // power-on PixelFormat of generated cameras
+  // Studio sync generator on Line0: pulses per second (0 = off). Default: the
+  // studio frame rate.
+  double line0_rate_hz = 25.0;
+  // How often each fake camera looks at its trigger register: the latency of a
+  // software trigger is at most 1 / trigger_poll_hz (fake camera default 25 Hz).
+  double trigger_poll_hz = 200.0;
+  int64_t first_frame = 0;  // scene frame of trigger index 0
+  // Render the next frame of each camera in the background while the receiver
+  // works on the current one, so the device's thread (which also answers GVCP)
+  // only converts and copies.
+  bool prefetch = true;
+  FaultOptions faults;
+  // Studio config written once the cameras are up (cameras[] = the served
+  // devices, backend aravis); "" = none. It starts from base_config_yaml (the
+  // embedded default room when empty), every other key kept.
+  std::string config_out;
+  std::string base_config_yaml;
+  std::string trigger_log;  // JSON Lines trigger record; "" = in process only
+
+  // `num_cameras` < 0 skips the checks that need the camera count.
+  Status Validate(int num_cameras = -1) const;
+  // `cameras[]` entries with backend aravis become `cameras` (address, serial,
+  // id, pixel_format); `sim.serve` (keys = the scalar fields above) and
+  // `sim.faults` (fault.h) override the defaults; line0_rate_hz defaults to
+  // config.frame_rate.
+  static Result<ServeOptions> FromConfig(const StudioConfig& config);
+};
+
+struct ServeReport {
+  std::vector<GvCameraSpec> cameras;       // as served
+  std::string config_path;                 // written studio config ("" = none)
+  std::vector<uint64_t> frames;            // per camera, frames filled (dropped included)
+  std::vector<uint64_t> dropped;           // per camera, frames lost by the drop fault
+  std::vector<uint64_t> render_failures;   // per camera
+  std::vector<uint64_t> line0_overruns;    // pulses a camera was still busy for
+  int64_t line0_pulses = 0;
+  int outages = 0;                         // outages that happened (scheduled or TakeDown)
+  double seconds = 0;                      // time served
+  std::string ToString() const;            // one line per camera, for the CLI
+};
+
+// Fails with a clear message (naming deploy/loopback-aliases) when an address is
+// not carried by any interface: the fake camera could not bind to it.
+Status CheckInterfaceAddresses(const std::vector<std::string>& addresses);
+
+// The studio config text with `cameras[]` replaced by the served cameras.
+Result<std::string> ServedStudioYaml(const std::string& base_yaml, const std::vector<GvCameraSpec>& cameras);
+
+class GvServer {
+ public:
+  // Creates and starts every camera and the sync/fault thread. `source` must
+  // outlive the server.
+  static Result<std::unique_ptr<GvServer>> Start(const GvFrameSource& source, const ServeOptions& options);
+  ~GvServer();  // Stop()
+
+  int num_cameras() const;
+  const std::vector<GvCameraSpec>& cameras() const;
+  TriggerRecord& record();
+  const TriggerRecord& record() const;
+  const FaultPlan& fault_plan() const;
+
+  // The camera stops answering (its device and sockets go away) until BringUp.
+  // Scheduled outages (faults.outages) call these on their own.
+  Status TakeDown(int camera, OutageMode mode);
+  Status BringUp(int camera);
+  bool IsUp(int camera) const;
+
+  int64_t line0_pulses() const;
+  ServeReport Report() const;
+  void Stop();
+
+  struct Impl;
+
+ private:
+  explicit GvServer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// What `hullcast sim --serve` runs: serves every camera of `studio` until *stop
+// becomes true (or, with max_frames > 0, until every camera produced that many
+// frames), then fills *report. Writes options.config_out once the cameras are up.
+Status ServeCameras(const Studio& studio, const ServeOptions& options, std::atomic<bool>* stop,
+                    ServeReport* report, int64_t max_frames = 0);
+
+}  // namespace hullcast::sim
