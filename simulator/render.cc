@@ -1,0 +1,501 @@
+#include "simulator/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+
+#include "core/log.h"
+#include "simulator/rig.h"
+
+namespace hullcast::sim {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr int kTile = 4;  // 4×4 pixels = one 16-ray packet
+
+// Lighting of the studio: a key light (point source, casts the shadows) and an
+// ambient term; chroma-green stage albedos.
+const Eigen::Vector3f kKeyLight(3.0f, -1.2f, 2.6f);
+constexpr float kAmbient = 0.38f;
+constexpr float kKey = 0.80f;
+const Eigen::Vector3f kFloorAlbedo(0.13f, 0.58f, 0.20f);
+const Eigen::Vector3f kBackdropAlbedo(0.10f, 0.66f, 0.22f);
+const Eigen::Vector3f kOutsideAlbedo(0.16f, 0.16f, 0.17f);  // above the backdrop: the dark studio
+
+inline uint64_t SplitMix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Approximately standard normal from four 16-bit uniforms (Irwin–Hall, n = 4).
+inline float Gauss4(uint64_t bits) {
+  const float s = static_cast<float>((bits & 0xFFFF) + ((bits >> 16) & 0xFFFF) + ((bits >> 32) & 0xFFFF) + (bits >> 48));
+  return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
+}
+
+// Stage hit of a ray starting inside the backdrop cylinder: floor (z = 0) or
+// cylinder wall; t = kInf when it leaves above the backdrop.
+inline void StageHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float* t_out, Eigen::Vector3f* normal,
+                     Eigen::Vector3f* albedo) {
+  float t = kInf;
+  if (d.z() < 0) {
+    const float tf = -o.z() / d.z();
+    const float x = o.x() + tf * d.x(), y = o.y() + tf * d.y();
+    if (x * x + y * y <= static_cast<float>(kBackdropRadius * kBackdropRadius)) {
+      t = tf;
+      *normal = Eigen::Vector3f(0, 0, 1);
+      *albedo = kFloorAlbedo;
+    }
+  }
+  if (t == kInf) {
+    const float a = d.x() * d.x() + d.y() * d.y();
+    if (a > 0) {
+      const float b = o.x() * d.x() + o.y() * d.y();
+      const float c = o.x() * o.x() + o.y() * o.y() - static_cast<float>(kBackdropRadius * kBackdropRadius);
+      const float disc = b * b - a * c;
+      if (disc >= 0) {
+        const float tc = (-b + std::sqrt(disc)) / a;
+        const float z = o.z() + tc * d.z();
+        if (tc > 0 && z >= 0 && z <= static_cast<float>(kBackdropHeight)) {
+          t = tc;
+          const Eigen::Vector3f p = o + tc * d;
+          *normal = Eigen::Vector3f(-p.x(), -p.y(), 0).normalized();
+          *albedo = kBackdropAlbedo;
+        }
+      }
+    }
+  }
+  if (t == kInf) *albedo = kOutsideAlbedo;
+  *t_out = t;
+}
+
+inline bool RayHitsBox(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tmax, const Eigen::Vector3f& lo,
+                       const Eigen::Vector3f& hi) {
+  float t0 = 0, t1 = tmax;
+  for (int k = 0; k < 3; ++k) {
+    const float inv = 1.0f / d[k];
+    float a = (lo[k] - o[k]) * inv, b = (hi[k] - o[k]) * inv;
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+struct Renderer::CameraData {
+  Eigen::Vector3f centre;
+  Eigen::Matrix3f world_from_cam;
+  float fx, fy, cx, cy, skew;
+  std::vector<float> rays;  // with distortion: undistorted normalised (x, y) per pixel
+};
+
+FrameGeometry::~FrameGeometry() {
+  if (scene) rtcReleaseScene(scene);
+}
+
+Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const SimOptions& options)
+    : scene_(scene), cameras_(cameras), options_(options) {
+  device_ = rtcNewDevice(nullptr);
+  const TriangleMesh& rest = scene.rest();
+  indices_.reserve(rest.num_faces() * 3);
+  for (const Triangle& f : rest.faces)
+    for (int k = 0; k < 3; ++k) indices_.push_back(f[k].value);
+  albedo_.reserve(rest.num_vertices() * 3);
+  for (const Rgb8& c : rest.colors)
+    for (int k = 0; k < 3; ++k) albedo_.push_back(c[k] / 255.0f);
+  for (const Camera& cam : cameras_) {
+    auto d = std::make_unique<CameraData>();
+    d->centre = cam.Center().cast<float>();
+    d->world_from_cam = cam.cam_from_world.rotation.transpose().cast<float>();
+    d->fx = static_cast<float>(cam.K(0, 0));
+    d->fy = static_cast<float>(cam.K(1, 1));
+    d->cx = static_cast<float>(cam.K(0, 2));
+    d->cy = static_cast<float>(cam.K(1, 2));
+    d->skew = static_cast<float>(cam.K(0, 1));
+    if (!cam.distortion.IsZero()) {
+      d->rays.resize(static_cast<size_t>(cam.width) * cam.height * 2);
+      tbb::parallel_for(0, cam.height, [&](int y) {
+        for (int x = 0; x < cam.width; ++x) {
+          const Eigen::Vector2d u = cam.UndistortPixel(Eigen::Vector2d(x, y));
+          const double yn = (u.y() - cam.K(1, 2)) / cam.K(1, 1);
+          const double xn = (u.x() - cam.K(0, 2) - cam.K(0, 1) * yn) / cam.K(0, 0);
+          d->rays[(static_cast<size_t>(y) * cam.width + x) * 2] = static_cast<float>(xn);
+          d->rays[(static_cast<size_t>(y) * cam.width + x) * 2 + 1] = static_cast<float>(yn);
+        }
+      });
+    }
+    camera_data_.push_back(std::move(d));
+  }
+}
+
+Renderer::~Renderer() {
+  camera_data_.clear();
+  if (device_) rtcReleaseDevice(device_);
+}
+
+std::shared_ptr<const FrameGeometry> Renderer::Build(int64_t index, PosedScene posed) const {
+  auto frame = std::make_shared<FrameGeometry>();
+  frame->index = index;
+  const size_t nv = posed.positions.size();
+  const size_t nf = indices_.size() / 3;
+  // Area-weighted vertex normals of the posed mesh (smooth shading).
+  std::vector<Eigen::Vector3d> n(nv, Eigen::Vector3d::Zero());
+  for (size_t f = 0; f < nf; ++f) {
+    const uint32_t a = indices_[3 * f], b = indices_[3 * f + 1], c = indices_[3 * f + 2];
+    const Eigen::Vector3d fn = (posed.positions[b] - posed.positions[a]).cross(posed.positions[c] - posed.positions[a]);
+    n[a] += fn;
+    n[b] += fn;
+    n[c] += fn;
+  }
+  frame->normals.resize(nv * 3);
+  frame->lo = Eigen::Vector3f::Constant(kInf);
+  frame->hi = Eigen::Vector3f::Constant(-kInf);
+  RTCScene rs = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(rs, RTC_BUILD_QUALITY_MEDIUM);
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv));
+  auto* ib = static_cast<uint32_t*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), nf));
+  for (size_t v = 0; v < nv; ++v) {
+    const Eigen::Vector3f p = posed.positions[v].cast<float>();
+    vb[3 * v] = p.x();
+    vb[3 * v + 1] = p.y();
+    vb[3 * v + 2] = p.z();
+    frame->lo = frame->lo.cwiseMin(p);
+    frame->hi = frame->hi.cwiseMax(p);
+    const double len = n[v].norm();
+    const Eigen::Vector3d u = len > 0 ? Eigen::Vector3d(n[v] / len) : Eigen::Vector3d(0, 0, 1);
+    for (int k = 0; k < 3; ++k) frame->normals[3 * v + k] = static_cast<float>(u[k]);
+  }
+  std::copy(indices_.begin(), indices_.end(), ib);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(rs, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(rs);
+  frame->scene = rs;
+  frame->posed = std::move(posed);
+  return frame;
+}
+
+void Renderer::ScreenRect(const FrameGeometry& frame, int camera, int rect[4]) const {
+  const Camera& cam = cameras_[camera];
+  rect[0] = 0;
+  rect[1] = 0;
+  rect[2] = cam.width;
+  rect[3] = cam.height;
+  if (!(frame.lo.x() <= frame.hi.x())) {  // nothing to hit
+    rect[2] = rect[3] = 0;
+    return;
+  }
+  const Eigen::Vector3d lo = frame.lo.cast<double>() - Eigen::Vector3d::Constant(0.01);
+  const Eigen::Vector3d hi = frame.hi.cast<double>() + Eigen::Vector3d::Constant(0.01);
+  // Pinhole: the box's projection lies inside its corners' bounding rectangle.
+  // With distortion, sample the box surface densely and add a margin.
+  const int steps = cam.distortion.IsZero() ? 1 : 6;
+  double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+  for (int i = 0; i <= steps; ++i)
+    for (int j = 0; j <= steps; ++j)
+      for (int k = 0; k <= steps; ++k) {
+        if (steps > 1 && i != 0 && i != steps && j != 0 && j != steps && k != 0 && k != steps) continue;
+        const Eigen::Vector3d p(lo.x() + (hi.x() - lo.x()) * i / steps, lo.y() + (hi.y() - lo.y()) * j / steps,
+                                lo.z() + (hi.z() - lo.z()) * k / steps);
+        const Eigen::Vector3d q = cam.cam_from_world * p;
+        if (q.z() < 0.02) return;  // box reaches behind the camera: test every pixel
+        const auto px = cam.distortion.IsZero() ? cam.ProjectPinhole(p) : cam.Project(p);
+        if (!px) return;
+        x0 = std::min(x0, px->x());
+        y0 = std::min(y0, px->y());
+        x1 = std::max(x1, px->x());
+        y1 = std::max(y1, px->y());
+      }
+  const double margin = steps > 1 ? 4.0 : 1.0;
+  rect[0] = std::max(0, static_cast<int>(std::floor(x0 - margin)));
+  rect[1] = std::max(0, static_cast<int>(std::floor(y0 - margin)));
+  rect[2] = std::min(cam.width, static_cast<int>(std::ceil(x1 + margin)) + 1);
+  rect[3] = std::min(cam.height, static_cast<int>(std::ceil(y1 + margin)) + 1);
+}
+
+void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1, const int rect[4],
+                          RenderedView* out) const {
+  const Camera& cam = cameras_[camera];
+  const CameraData& cd = *camera_data_[camera];
+  const int w = cam.width;
+  const bool distorted = !cd.rays.empty();
+  const float gain = static_cast<float>(std::pow(10.0, options_.gain_db / 20.0));
+  uint64_t frame_key = SplitMix(options_.seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(frame.index));
+  const float flicker =
+      1.0f + static_cast<float>(options_.flicker) * ((SplitMix(frame_key ^ 0xF11C) >> 11) * (2.0f / 9007199254740992.0f) - 1.0f);
+  const float exposure = static_cast<float>(options_.exposure_us / 10000.0) * gain * flicker * 255.0f;
+  const float sigma = static_cast<float>(options_.noise_sigma) * gain;
+  const float shadow_keep = 1.0f - static_cast<float>(options_.shadow_strength);
+  const uint64_t cam_key = SplitMix(frame_key + 0x51ED27ull * static_cast<uint64_t>(camera + 1));
+  const float* vn = frame.normals.data();
+  const std::vector<Eigen::Vector3d>& pos = frame.posed.positions;
+
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) RTCRay16 sr;
+  alignas(64) int valid[16];
+  alignas(64) int svalid[16];
+  Eigen::Vector3f hit_p[16], hit_n[16], hit_a[16];
+  bool lit_side[16];
+  RTCIntersectContext ctx;
+
+  for (int ty = y0; ty < y1; ty += kTile) {
+    for (int tx = 0; tx < w; tx += kTile) {
+      const bool in_rect = tx + kTile > rect[0] && tx < rect[2] && ty + kTile > rect[1] && ty < rect[3];
+      if (!shade && !in_rect) {
+        for (int j = 0; j < kTile && ty + j < y1; ++j) {
+          uint8_t* m = out->mask.ptr<uint8_t>(ty + j);
+          for (int i = 0; i < kTile && tx + i < w; ++i) m[tx + i] = 0;
+        }
+        continue;
+      }
+      bool any_primary = false;
+      for (int l = 0; l < 16; ++l) {
+        const int x = tx + (l & 3), y = ty + (l >> 2);
+        const bool inside = x < w && y < y1;
+        float xn = 0, yn = 0;
+        if (inside) {
+          if (distorted) {
+            xn = cd.rays[(static_cast<size_t>(y) * w + x) * 2];
+            yn = cd.rays[(static_cast<size_t>(y) * w + x) * 2 + 1];
+          } else {
+            yn = (y - cd.cy) / cd.fy;
+            xn = (x - cd.cx - cd.skew * yn) / cd.fx;
+          }
+        }
+        const Eigen::Vector3f d = cd.world_from_cam * Eigen::Vector3f(xn, yn, 1.0f);
+        rh.ray.org_x[l] = cd.centre.x();
+        rh.ray.org_y[l] = cd.centre.y();
+        rh.ray.org_z[l] = cd.centre.z();
+        rh.ray.dir_x[l] = d.x();
+        rh.ray.dir_y[l] = d.y();
+        rh.ray.dir_z[l] = d.z();
+        rh.ray.tnear[l] = 0.0f;
+        rh.ray.tfar[l] = kInf;
+        rh.ray.mask[l] = 0xFFFFFFFFu;
+        rh.ray.time[l] = 0.0f;
+        rh.ray.flags[l] = 0;
+        rh.ray.id[l] = l;
+        rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][l] = RTC_INVALID_GEOMETRY_ID;
+        valid[l] = inside && in_rect ? -1 : 0;
+        any_primary |= valid[l] != 0;
+      }
+      if (any_primary) {
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        rtcIntersect16(valid, frame.scene, &ctx, &rh);
+      }
+      // Mask.
+      for (int l = 0; l < 16; ++l) {
+        const int x = tx + (l & 3), y = ty + (l >> 2);
+        if (x >= w || y >= y1) continue;
+        out->mask.ptr<uint8_t>(y)[x] = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID ? 255 : 0;
+      }
+      if (!shade) continue;
+      // Surface points, normals (facing the camera) and albedo.
+      bool any_shadow = false;
+      for (int l = 0; l < 16; ++l) {
+        const int x = tx + (l & 3), y = ty + (l >> 2);
+        svalid[l] = 0;
+        lit_side[l] = false;
+        if (x >= w || y >= y1) continue;
+        const Eigen::Vector3f o(rh.ray.org_x[l], rh.ray.org_y[l], rh.ray.org_z[l]);
+        const Eigen::Vector3f d(rh.ray.dir_x[l], rh.ray.dir_y[l], rh.ray.dir_z[l]);
+        float t;
+        bool actor = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
+        if (actor) {
+          t = rh.ray.tfar[l];
+          const uint32_t f = rh.hit.primID[l];
+          const uint32_t a = indices_[3 * f], b = indices_[3 * f + 1], c = indices_[3 * f + 2];
+          const float u = rh.hit.u[l], v = rh.hit.v[l], s = 1.0f - u - v;
+          Eigen::Vector3f nrm(s * vn[3 * a] + u * vn[3 * b] + v * vn[3 * c],
+                              s * vn[3 * a + 1] + u * vn[3 * b + 1] + v * vn[3 * c + 1],
+                              s * vn[3 * a + 2] + u * vn[3 * b + 2] + v * vn[3 * c + 2]);
+          if (nrm.dot(d) > 0) nrm = -nrm;
+          hit_n[l] = nrm.normalized();
+          hit_a[l] = Eigen::Vector3f(s * albedo_[3 * a] + u * albedo_[3 * b] + v * albedo_[3 * c],
+                                     s * albedo_[3 * a + 1] + u * albedo_[3 * b + 1] + v * albedo_[3 * c + 1],
+                                     s * albedo_[3 * a + 2] + u * albedo_[3 * b + 2] + v * albedo_[3 * c + 2]);
+          (void)pos;
+        } else {
+          StageHit(o, d, &t, &hit_n[l], &hit_a[l]);
+          if (t == kInf) continue;
+        }
+        hit_p[l] = o + t * d;
+        const Eigen::Vector3f to_light = kKeyLight - hit_p[l];
+        if (hit_n[l].dot(to_light) <= 0) continue;
+        lit_side[l] = true;
+        const Eigen::Vector3f so = hit_p[l] + 1e-3f * hit_n[l];
+        const Eigen::Vector3f sd = kKeyLight - so;
+        if (!actor && !RayHitsBox(so, sd, 1.0f, frame.lo, frame.hi)) continue;
+        sr.org_x[l] = so.x();
+        sr.org_y[l] = so.y();
+        sr.org_z[l] = so.z();
+        sr.dir_x[l] = sd.x();
+        sr.dir_y[l] = sd.y();
+        sr.dir_z[l] = sd.z();
+        sr.tnear[l] = 0.0f;
+        sr.tfar[l] = 1.0f;  // the light is at t = 1
+        sr.mask[l] = 0xFFFFFFFFu;
+        sr.time[l] = 0.0f;
+        sr.flags[l] = 0;
+        sr.id[l] = l;
+        svalid[l] = -1;
+        any_shadow = true;
+      }
+      if (any_shadow) {
+        rtcInitIntersectContext(&ctx);
+        rtcOccluded16(svalid, frame.scene, &ctx, &sr);
+      }
+      for (int l = 0; l < 16; ++l) {
+        const int x = tx + (l & 3), y = ty + (l >> 2);
+        if (x >= w || y >= y1) continue;
+        float light = kAmbient;
+        if (lit_side[l]) {
+          const Eigen::Vector3f L = (kKeyLight - hit_p[l]).normalized();
+          const float vis = (svalid[l] && sr.tfar[l] < 0) ? shadow_keep : 1.0f;
+          light += kKey * vis * std::max(0.0f, hit_n[l].dot(L));
+        }
+        const Eigen::Vector3f a = hit_a[l] * (light * exposure);
+        const uint64_t k = cam_key ^ (static_cast<uint64_t>(y) * 65536u + static_cast<uint64_t>(x));
+        const uint64_t h0 = SplitMix(k), h1 = SplitMix(k ^ 0xA5A5A5A5ull), h2 = SplitMix(k ^ 0x5A5A5A5A00ull);
+        uint8_t* px = out->rgb.ptr<uint8_t>(y) + 3 * x;
+        const float noise[3] = {Gauss4(h0), Gauss4(h1), Gauss4(h2)};
+        for (int c = 0; c < 3; ++c) {
+          const float val = a[c] + sigma * noise[c];
+          px[c] = static_cast<uint8_t>(std::clamp(val + 0.5f, 0.0f, 255.0f));
+        }
+      }
+    }
+  }
+}
+
+void Renderer::RenderView(const FrameGeometry& frame, int camera, bool shade, RenderedView* out) const {
+  const Camera& cam = cameras_[camera];
+  if (out->mask.rows != cam.height || out->mask.cols != cam.width || out->mask.type() != CV_8UC1)
+    out->mask.create(cam.height, cam.width, CV_8UC1);
+  if (shade && (out->rgb.rows != cam.height || out->rgb.cols != cam.width || out->rgb.type() != CV_8UC3))
+    out->rgb.create(cam.height, cam.width, CV_8UC3);
+  int rect[4];
+  ScreenRect(frame, camera, rect);
+  const int blocks = (cam.height + 2 * kTile - 1) / (2 * kTile);
+  tbb::parallel_for(0, blocks, [&](int b) {
+    const int y0 = b * 2 * kTile;
+    RenderRows(frame, camera, shade, y0, std::min(cam.height, y0 + 2 * kTile), rect, out);
+  });
+}
+
+void Renderer::RenderAll(const FrameGeometry& frame, bool shade, std::vector<RenderedView>* out) const {
+  const int n = static_cast<int>(cameras_.size());
+  out->resize(n);
+  std::vector<std::array<int, 4>> rects(n);
+  int max_h = 0;
+  for (int c = 0; c < n; ++c) {
+    const Camera& cam = cameras_[c];
+    RenderedView& v = (*out)[c];
+    if (v.mask.rows != cam.height || v.mask.cols != cam.width || v.mask.type() != CV_8UC1)
+      v.mask.create(cam.height, cam.width, CV_8UC1);
+    if (shade && (v.rgb.rows != cam.height || v.rgb.cols != cam.width || v.rgb.type() != CV_8UC3))
+      v.rgb.create(cam.height, cam.width, CV_8UC3);
+    ScreenRect(frame, c, rects[c].data());
+    max_h = std::max(max_h, cam.height);
+  }
+  const int blocks = (max_h + 2 * kTile - 1) / (2 * kTile);
+  tbb::parallel_for(0, n * blocks, [&](int job) {
+    const int c = job / blocks, y0 = (job % blocks) * 2 * kTile;
+    const int h = cameras_[c].height;
+    if (y0 >= h) return;
+    RenderRows(frame, c, shade, y0, std::min(h, y0 + 2 * kTile), rects[c].data(), &(*out)[c]);
+  });
+}
+
+void Renderer::RenderViewSingleRay(const FrameGeometry& frame, int camera, RenderedView* out) const {
+  const Camera& cam = cameras_[camera];
+  const CameraData& cd = *camera_data_[camera];
+  out->mask.create(cam.height, cam.width, CV_8UC1);
+  out->rgb.create(cam.height, cam.width, CV_8UC3);
+  const float* vn = frame.normals.data();
+  const float shadow_keep = 1.0f - static_cast<float>(options_.shadow_strength);
+  const float exposure = static_cast<float>(options_.exposure_us / 10000.0 * std::pow(10.0, options_.gain_db / 20.0)) * 255.0f;
+  RTCIntersectContext ctx;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      float xn, yn;
+      if (!cd.rays.empty()) {
+        xn = cd.rays[(static_cast<size_t>(y) * cam.width + x) * 2];
+        yn = cd.rays[(static_cast<size_t>(y) * cam.width + x) * 2 + 1];
+      } else {
+        yn = (y - cd.cy) / cd.fy;
+        xn = (x - cd.cx - cd.skew * yn) / cd.fx;
+      }
+      const Eigen::Vector3f d = cd.world_from_cam * Eigen::Vector3f(xn, yn, 1.0f);
+      RTCRayHit rh{};
+      rh.ray.org_x = cd.centre.x();
+      rh.ray.org_y = cd.centre.y();
+      rh.ray.org_z = cd.centre.z();
+      rh.ray.dir_x = d.x();
+      rh.ray.dir_y = d.y();
+      rh.ray.dir_z = d.z();
+      rh.ray.tnear = 0;
+      rh.ray.tfar = kInf;
+      rh.ray.mask = 0xFFFFFFFFu;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rtcInitIntersectContext(&ctx);
+      rtcIntersect1(frame.scene, &ctx, &rh);
+      const bool actor = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+      out->mask.ptr<uint8_t>(y)[x] = actor ? 255 : 0;
+      Eigen::Vector3f n, a;
+      float t;
+      if (actor) {
+        t = rh.ray.tfar;
+        const uint32_t f = rh.hit.primID;
+        const uint32_t i0 = indices_[3 * f], i1 = indices_[3 * f + 1], i2 = indices_[3 * f + 2];
+        const float u = rh.hit.u, v = rh.hit.v, s = 1 - u - v;
+        n = Eigen::Vector3f(s * vn[3 * i0] + u * vn[3 * i1] + v * vn[3 * i2],
+                            s * vn[3 * i0 + 1] + u * vn[3 * i1 + 1] + v * vn[3 * i2 + 1],
+                            s * vn[3 * i0 + 2] + u * vn[3 * i1 + 2] + v * vn[3 * i2 + 2]);
+        if (n.dot(d) > 0) n = -n;
+        n.normalize();
+        a = Eigen::Vector3f(s * albedo_[3 * i0] + u * albedo_[3 * i1] + v * albedo_[3 * i2],
+                            s * albedo_[3 * i0 + 1] + u * albedo_[3 * i1 + 1] + v * albedo_[3 * i2 + 1],
+                            s * albedo_[3 * i0 + 2] + u * albedo_[3 * i1 + 2] + v * albedo_[3 * i2 + 2]);
+      } else {
+        StageHit(cd.centre, d, &t, &n, &a);
+      }
+      float light = kAmbient;
+      if (t != kInf) {
+        const Eigen::Vector3f p = cd.centre + t * d;
+        if (n.dot(kKeyLight - p) > 0) {
+          RTCRay sr{};
+          const Eigen::Vector3f so = p + 1e-3f * n, sd = kKeyLight - so;
+          sr.org_x = so.x();
+          sr.org_y = so.y();
+          sr.org_z = so.z();
+          sr.dir_x = sd.x();
+          sr.dir_y = sd.y();
+          sr.dir_z = sd.z();
+          sr.tnear = 0;
+          sr.tfar = 1;
+          sr.mask = 0xFFFFFFFFu;
+          rtcInitIntersectContext(&ctx);
+          rtcOccluded1(frame.scene, &ctx, &sr);
+          const float vis = sr.tfar < 0 ? shadow_keep : 1.0f;
+          light += kKey * vis * std::max(0.0f, n.dot((kKeyLight - p).normalized()));
+        }
+      }
+      uint8_t* px = out->rgb.ptr<uint8_t>(y) + 3 * x;
+      for (int c = 0; c < 3; ++c) px[c] = static_cast<uint8_t>(std::clamp(a[c] * light * exposure + 0.5f, 0.0f, 255.0f));
+    }
+}
+
+}  // namespace hullcast::sim
