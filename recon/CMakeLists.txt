@@ -1,0 +1,10 @@
+# recon: EPVH visual hulls, contours from masks, mesh finishing (DESIGN.md §3).
+# Links core and proto only; never another stage library.
+file(GLOB recon_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(hullcast_recon STATIC ${recon_sources})
+target_link_libraries(hullcast_recon
+  PUBLIC hullcast_core opencv_core opencv_imgproc TBB::tbb embree draco::draco)
+if(TARGET hullcast_proto)
+  target_link_libraries(hullcast_recon PUBLIC hullcast_proto)
+endif()
+target_include_directories(hullcast_recon PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,420 @@
+#include "recon/contours.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/clock.h"
+#include "recon/predicates.h"
+
+namespace hullcast::recon {
+
+Status ContourOptions::Validate() const {
+  if (!(simplify_tolerance_px >= 0.0) || !std::isfinite(simplify_tolerance_px)) {
+    return InvalidArgumentError("simplify_tolerance_px must be finite and >= 0");
+  }
+  if (!(min_component_area_px >= 0.0)) return InvalidArgumentError("min_component_area_px must be >= 0");
+  if (!(min_hole_area_px >= 0.0)) return InvalidArgumentError("min_hole_area_px must be >= 0");
+  if (threshold < 0 || threshold > 254) return InvalidArgumentError("threshold must be in [0, 254]");
+  return Status::Ok();
+}
+
+namespace {
+
+// Directions of crack traversal: 0 = +x, 1 = +y, 2 = -x, 3 = -y.
+constexpr int kDx[4] = {1, 0, -1, 0};
+constexpr int kDy[4] = {0, 1, 0, -1};
+
+struct RawLoop {
+  std::vector<Eigen::Vector2d> points;  // crack midpoints, original pixel coordinates
+  double crack_area = 0.0;              // signed area of the crack polygon (pixels)
+  int left_pixel = 0;                   // padded index of a foreground pixel on its left
+};
+
+// Binary padded image: one pixel of background around the mask, so objects that
+// touch the border get a closed boundary along x = -0.5 etc.
+class Padded {
+ public:
+  Padded(const ImageView& mask, int threshold) : w_(mask.width + 2), h_(mask.height + 2), fg_(size_t(w_) * h_, 0) {
+    for (int y = 0; y < mask.height; ++y) {
+      const uint8_t* row = mask.row(y);
+      uint8_t* out = &fg_[size_t(y + 1) * w_ + 1];
+      for (int x = 0; x < mask.width; ++x) out[x] = row[x * mask.channels] > threshold ? 1 : 0;
+    }
+  }
+  int w() const { return w_; }
+  int h() const { return h_; }
+  bool fg(int x, int y) const { return x >= 0 && y >= 0 && x < w_ && y < h_ && fg_[size_t(y) * w_ + x]; }
+  uint8_t* data() { return fg_.data(); }
+
+ private:
+  int w_, h_;
+  std::vector<uint8_t> fg_;
+};
+
+// Left/right pixel of the crack leaving corner (cx, cy) in direction d. Corner
+// (cx, cy) is the top-left corner of padded pixel (cx, cy).
+inline void LeftPixel(int cx, int cy, int d, int& px, int& py) {
+  switch (d) {
+    case 0: px = cx; py = cy; break;
+    case 1: px = cx - 1; py = cy; break;
+    case 2: px = cx - 1; py = cy - 1; break;
+    default: px = cx; py = cy - 1; break;
+  }
+}
+inline void RightPixel(int cx, int cy, int d, int& px, int& py) {
+  switch (d) {
+    case 0: px = cx; py = cy - 1; break;
+    case 1: px = cx; py = cy; break;
+    case 2: px = cx - 1; py = cy; break;
+    default: px = cx - 1; py = cy - 1; break;
+  }
+}
+// Start corner of side d (the crack traversed in direction d) of pixel (px, py).
+inline void StartCorner(int px, int py, int d, int& cx, int& cy) {
+  switch (d) {
+    case 0: cx = px; cy = py; break;
+    case 1: cx = px + 1; cy = py; break;
+    case 2: cx = px + 1; cy = py + 1; break;
+    default: cx = px; cy = py + 1; break;
+  }
+}
+
+std::vector<RawLoop> TraceCracks(const Padded& img) {
+  const int w = img.w(), h = img.h();
+  std::vector<uint8_t> visited(size_t(w) * h, 0);  // bit d: crack on side d traced
+  std::vector<RawLoop> loops;
+  for (int py = 1; py < h - 1; ++py) {
+    for (int px = 1; px < w - 1; ++px) {
+      if (!img.fg(px, py)) continue;
+      for (int d0 = 0; d0 < 4; ++d0) {
+        // The crack on side d0 exists when the neighbour across it is background.
+        int rx, ry, cx, cy;
+        StartCorner(px, py, d0, cx, cy);
+        RightPixel(cx, cy, d0, rx, ry);
+        if (img.fg(rx, ry) || (visited[size_t(py) * w + px] >> d0 & 1)) continue;
+        RawLoop loop;
+        loop.left_pixel = py * w + px;
+        int d = d0, lx = px, ly = py;
+        do {
+          visited[size_t(ly) * w + lx] |= uint8_t(1 << d);
+          const int ex = cx + kDx[d], ey = cy + kDy[d];
+          loop.points.emplace_back(cx + 0.5 * kDx[d] - 1.5, cy + 0.5 * kDy[d] - 1.5);
+          loop.crack_area += 0.5 * (double(cx) * ey - double(ex) * cy);
+          // 8-connected foreground: turn right into a diagonal foreground pixel,
+          // else go straight, else turn left.
+          int alx, aly, arx, ary;
+          LeftPixel(ex, ey, d, alx, aly);
+          RightPixel(ex, ey, d, arx, ary);
+          if (img.fg(arx, ary)) {
+            d = (d + 3) & 3;
+          } else if (!img.fg(alx, aly)) {
+            d = (d + 1) & 3;
+          }
+          cx = ex;
+          cy = ey;
+          LeftPixel(cx, cy, d, lx, ly);
+        } while (!(lx == px && ly == py && d == d0));
+        loops.push_back(std::move(loop));
+      }
+    }
+  }
+  return loops;
+}
+
+double PointSegmentDistance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  double t = len2 > 0 ? (p - a).dot(ab) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return (a + t * ab - p).squaredNorm();
+}
+
+// Douglas–Peucker on the open chain pts[first..last] (indices modulo n), keeps[]
+// marks retained points. Iterative to bound the stack on long contours.
+void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol2, std::vector<uint8_t>& keep) {
+  const size_t n = pts.size();
+  std::vector<std::pair<size_t, size_t>> stack{{first, last}};
+  while (!stack.empty()) {
+    auto [a, b] = stack.back();
+    stack.pop_back();
+    const size_t span = (b + n - a) % n;
+    if (span < 2) continue;
+    double best = -1.0;
+    size_t best_i = a;
+    for (size_t k = 1; k < span; ++k) {
+      const size_t i = (a + k) % n;
+      const double d2 = PointSegmentDistance2(pts[i], pts[a], pts[b]);
+      if (d2 > best) {
+        best = d2;
+        best_i = i;
+      }
+    }
+    if (best > tol2) {
+      keep[best_i] = 1;
+      stack.push_back({a, best_i});
+      stack.push_back({best_i, b});
+    }
+  }
+}
+
+// Removes exactly collinear interior points (exact orientation), always.
+Ring RemoveCollinear(const Ring& in) {
+  Ring out = in;
+  bool changed = true;
+  while (changed && out.size() > 3) {
+    changed = false;
+    Ring next;
+    next.reserve(out.size());
+    const size_t n = out.size();
+    for (size_t i = 0; i < n; ++i) {
+      const auto& p = out[(i + n - 1) % n];
+      const auto& q = out[i];
+      const auto& r = out[(i + 1) % n];
+      // Drop q when p, q, r are collinear and q lies between p and r.
+      if (Orient2dSign(p, q, r) == 0 && (q - p).dot(r - q) >= 0.0 && next.size() + (n - i) > 3) {
+        changed = true;
+        continue;
+      }
+      next.push_back(q);
+    }
+    out.swap(next);
+  }
+  return out;
+}
+
+Ring Simplify(const Ring& raw, double tol) {
+  if (raw.size() <= 3) return raw;
+  Ring base = RemoveCollinear(raw);
+  if (tol <= 0.0 || base.size() <= 3) return base;
+  const size_t n = base.size();
+  // Anchor the closed ring at point 0 and the point farthest from it.
+  size_t far = 0;
+  double far_d = -1;
+  for (size_t i = 1; i < n; ++i) {
+    const double d = (base[i] - base[0]).squaredNorm();
+    if (d > far_d) {
+      far_d = d;
+      far = i;
+    }
+  }
+  std::vector<uint8_t> keep(n, 0);
+  keep[0] = keep[far] = 1;
+  DouglasPeucker(base, 0, far, tol * tol, keep);
+  DouglasPeucker(base, far, 0, tol * tol, keep);
+  Ring out;
+  for (size_t i = 0; i < n; ++i) {
+    if (keep[i]) out.push_back(base[i]);
+  }
+  if (out.size() < 3) return base;
+  return out;
+}
+
+// Proper or touching intersection of segments ab and cd (exact predicates).
+bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                       const Eigen::Vector2d& d) {
+  const int o1 = Orient2dSign(a, b, c), o2 = Orient2dSign(a, b, d);
+  const int o3 = Orient2dSign(c, d, a), o4 = Orient2dSign(c, d, b);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  auto on = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r) {
+    return std::min(p.x(), q.x()) <= r.x() && r.x() <= std::max(p.x(), q.x()) && std::min(p.y(), q.y()) <= r.y() &&
+           r.y() <= std::max(p.y(), q.y());
+  };
+  if (o1 == 0 && on(a, b, c)) return true;
+  if (o2 == 0 && on(a, b, d)) return true;
+  if (o3 == 0 && on(c, d, a)) return true;
+  if (o4 == 0 && on(c, d, b)) return true;
+  return false;
+}
+
+// Marks rings (indices into `rings`) whose edges intersect an edge of any ring
+// other than at their shared endpoint: simplification may create such
+// crossings in thin parts, and EPVH needs simple, disjoint polygons.
+std::vector<uint8_t> FindIntersectingRings(const std::vector<const Ring*>& rings) {
+  struct Seg {
+    uint32_t ring, index;
+  };
+  std::vector<uint8_t> bad(rings.size(), 0);
+  double minx = 1e300, miny = 1e300, maxx = -1e300, maxy = -1e300;
+  size_t total = 0;
+  for (const Ring* r : rings) {
+    for (const auto& p : *r) {
+      minx = std::min(minx, p.x());
+      miny = std::min(miny, p.y());
+      maxx = std::max(maxx, p.x());
+      maxy = std::max(maxy, p.y());
+    }
+    total += r->size();
+  }
+  if (total == 0) return bad;
+  const double cell = std::max({4.0, (maxx - minx) / 512.0, (maxy - miny) / 512.0});
+  const int gw = int((maxx - minx) / cell) + 1, gh = int((maxy - miny) / cell) + 1;
+  std::unordered_map<int64_t, std::vector<Seg>> grid;
+  grid.reserve(total * 2);
+  for (uint32_t ri = 0; ri < rings.size(); ++ri) {
+    const Ring& r = *rings[ri];
+    for (uint32_t i = 0; i < r.size(); ++i) {
+      const auto& a = r[i];
+      const auto& b = r[(i + 1) % r.size()];
+      const int x0 = int((std::min(a.x(), b.x()) - minx) / cell), x1 = int((std::max(a.x(), b.x()) - minx) / cell);
+      const int y0 = int((std::min(a.y(), b.y()) - miny) / cell), y1 = int((std::max(a.y(), b.y()) - miny) / cell);
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) grid[int64_t(y) * gw + x].push_back({ri, i});
+      }
+    }
+  }
+  (void)gh;
+  for (auto& [key, segs] : grid) {
+    for (size_t s = 0; s < segs.size(); ++s) {
+      for (size_t t = s + 1; t < segs.size(); ++t) {
+        const Seg A = segs[s], B = segs[t];
+        if (bad[A.ring] && bad[B.ring]) continue;
+        const Ring& ra = *rings[A.ring];
+        const Ring& rb = *rings[B.ring];
+        if (A.ring == B.ring) {
+          const size_t n = ra.size();
+          if (A.index == B.index || (A.index + 1) % n == B.index || (B.index + 1) % n == A.index) continue;
+        }
+        if (SegmentsIntersect(ra[A.index], ra[(A.index + 1) % ra.size()], rb[B.index],
+                              rb[(B.index + 1) % rb.size()])) {
+          bad[A.ring] = bad[B.ring] = 1;
+        }
+      }
+    }
+  }
+  return bad;
+}
+
+}  // namespace
+
+std::vector<bool> BorderEdges(const Ring& ring, int width, int height, double tol) {
+  const size_t n = ring.size();
+  std::vector<bool> out(n, false);
+  auto sides = [&](const Eigen::Vector2d& p) {
+    int m = 0;
+    if (std::abs(p.x() + 0.5) <= tol) m |= 1;
+    if (std::abs(p.x() - (width - 0.5)) <= tol) m |= 2;
+    if (std::abs(p.y() + 0.5) <= tol) m |= 4;
+    if (std::abs(p.y() - (height - 0.5)) <= tol) m |= 8;
+    return m;
+  };
+  // Adjacent border lines (a corner cut) count too: the chord from the left to
+  // the top border hugs the image corner, outside what the camera resolves.
+  auto adjacent = [](int a, int b) {
+    if (a & b) return true;
+    const bool ax = a & 3, ay = a & 12, bx = b & 3, by = b & 12;
+    return (ax && by) || (ay && bx);
+  };
+  for (size_t i = 0; i < n; ++i) {
+    const int a = sides(ring[i]), b = sides(ring[(i + 1) % n]);
+    out[i] = a && b && adjacent(a, b);
+  }
+  return out;
+}
+
+Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& options) {
+  HC_RETURN_IF_ERROR(options.Validate());
+  if (mask.empty()) return InvalidArgumentError("ExtractContours: empty mask");
+  if (mask.channels < 1) return InvalidArgumentError("ExtractContours: bad channel count");
+  Stopwatch watch;
+  Contours result;
+  Padded padded(mask, options.threshold);
+  std::vector<RawLoop> loops = TraceCracks(padded);
+
+  // Component of each loop and component areas (8-connected foreground).
+  cv::Mat fg(padded.h(), padded.w(), CV_8U, padded.data());
+  cv::Mat labels, stats, centroids;
+  cv::connectedComponentsWithStats(fg, labels, stats, centroids, 8, CV_32S);
+  const int* lab = labels.ptr<int>();
+
+  std::unordered_map<int, size_t> polygon_of_label;
+  std::vector<int> outer_label;
+  std::vector<std::vector<const RawLoop*>> holes_of;
+  std::vector<const RawLoop*> outers;
+  for (const RawLoop& loop : loops) {
+    result.summary.raw_vertices += loop.points.size();
+    if (loop.crack_area <= 0) continue;
+    const int label = lab[loop.left_pixel];
+    if (stats.at<int>(label, cv::CC_STAT_AREA) < options.min_component_area_px) {
+      ++result.summary.dropped_components;
+      continue;
+    }
+    polygon_of_label[label] = outers.size();
+    outers.push_back(&loop);
+    holes_of.emplace_back();
+  }
+  for (const RawLoop& loop : loops) {
+    if (loop.crack_area >= 0) continue;
+    const auto it = polygon_of_label.find(lab[loop.left_pixel]);
+    if (it == polygon_of_label.end()) continue;  // hole of a dropped component
+    if (-loop.crack_area < options.min_hole_area_px) {
+      ++result.summary.dropped_holes;
+      continue;
+    }
+    holes_of[it->second].push_back(&loop);
+  }
+
+  // Simplify every ring, then re-simplify with finer tolerances the rings that
+  // make the silhouette non-simple (thin parts, touching objects).
+  struct RingRef {
+    const RawLoop* raw;
+    Ring ring;
+    double tol;
+  };
+  std::vector<RingRef> refs;
+  std::vector<std::pair<size_t, size_t>> ring_owner;  // (polygon, 0 = outer / k+1 = hole k)
+  for (size_t p = 0; p < outers.size(); ++p) {
+    refs.push_back({outers[p], {}, options.simplify_tolerance_px});
+    ring_owner.push_back({p, 0});
+    for (size_t h = 0; h < holes_of[p].size(); ++h) {
+      refs.push_back({holes_of[p][h], {}, options.simplify_tolerance_px});
+      ring_owner.push_back({p, h + 1});
+    }
+  }
+  for (auto& r : refs) r.ring = Simplify(r.raw->points, r.tol);
+  for (int round = 0; round < 8; ++round) {
+    std::vector<const Ring*> ptrs;
+    for (auto& r : refs) ptrs.push_back(&r.ring);
+    const std::vector<uint8_t> bad = FindIntersectingRings(ptrs);
+    bool any = false;
+    for (size_t i = 0; i < refs.size(); ++i) {
+      if (!bad[i] || refs[i].tol == 0.0) continue;
+      any = true;
+      ++result.summary.refined_rings;
+      refs[i].tol = round >= 6 ? 0.0 : refs[i].tol * 0.5;
+      refs[i].ring = Simplify(refs[i].raw->points, refs[i].tol);
+    }
+    if (!any) break;
+  }
+
+  result.silhouette.resize(outers.size());
+  for (size_t i = 0; i < refs.size(); ++i) {
+    auto [p, k] = ring_owner[i];
+    if (k == 0) {
+      result.silhouette[p].outer = std::move(refs[i].ring);
+    } else {
+      result.silhouette[p].holes.push_back(std::move(refs[i].ring));
+    }
+  }
+  for (auto& poly : result.silhouette) {
+    poly.Orient();
+    result.summary.holes += poly.holes.size();
+    result.summary.vertices += poly.VertexCount();
+    for (bool b : BorderEdges(poly.outer, mask.width, mask.height)) result.summary.border_edges += b;
+  }
+  result.summary.components = result.silhouette.size();
+  result.summary.ms = watch.ElapsedMs();
+  return result;
+}
+
+Result<Contours> ExtractContours(const cv::Mat& mask, const ContourOptions& options) {
+  if (mask.empty()) return InvalidArgumentError("ExtractContours: empty mask");
+  if (mask.depth() != CV_8U) return InvalidArgumentError("ExtractContours: mask must be 8-bit");
+  ImageView view{mask.data, mask.cols, mask.rows, mask.channels(), mask.step[0]};
+  return ExtractContours(view, options);
+}
+
+}  // namespace hullcast::recon

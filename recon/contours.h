@@ -1,0 +1,67 @@
+// Silhouette contours from binary masks (METHODS.md, "Background subtraction and
+// silhouettes"; thesis §1.2.1): boundaries with holes, sub-pixel, simplified
+// with a tolerance in pixels, small components and holes removed.
+//
+// The boundary is traced along pixel cracks (the edges between a foreground and
+// a background pixel) and each crack contributes its midpoint, i.e. the 0.5
+// iso-line of the mask as marching squares would give it. A polygon through
+// these points passes half-way between inside and outside pixel centres, so a
+// hull that reprojects onto it rasterises back to the mask. Foreground is
+// 8-connected (diagonal pixels belong to one object), background 4-connected.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/image.h"
+#include "core/polygon.h"
+#include "core/status.h"
+
+namespace hullcast::recon {
+
+struct ContourOptions {
+  // Douglas–Peucker tolerance in pixels (METHODS.md default 0.5 px): the
+  // silhouette discretisation that drives mesh size and accuracy. 0 keeps every
+  // crack midpoint (collinear points are still merged).
+  double simplify_tolerance_px = 0.5;
+  // Connected foreground components with fewer pixels are dropped (noise).
+  double min_component_area_px = 0.0;
+  // Holes with fewer pixels are filled.
+  double min_hole_area_px = 0.0;
+  // Mask values strictly above this are foreground (DESIGN.md §5: > 127).
+  int threshold = 127;
+
+  Status Validate() const;
+};
+
+struct ContourSummary {
+  size_t components = 0;          // kept foreground components
+  size_t holes = 0;               // kept holes
+  size_t dropped_components = 0;  // below min_component_area_px
+  size_t dropped_holes = 0;       // below min_hole_area_px
+  size_t raw_vertices = 0;        // crack midpoints before simplification
+  size_t vertices = 0;            // after simplification
+  size_t border_edges = 0;        // edges lying on the image border (objects cut by it)
+  size_t refined_rings = 0;       // rings re-simplified with a finer tolerance to stay simple
+  double ms = 0.0;
+};
+
+struct Contours {
+  Silhouette silhouette;  // outer rings positive area, holes negative (core/polygon.h)
+  ContourSummary summary;
+};
+
+// Mono8 mask, foreground > options.threshold. Pixel coordinates as in
+// core/camera.h (pixel (0,0) centre at (0,0)); the image border is the line
+// x = -0.5, x = width - 0.5, y = -0.5, y = height - 0.5.
+Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& options = {});
+Result<Contours> ExtractContours(const cv::Mat& mask, const ContourOptions& options = {});
+
+// Per vertex k of `ring`: true when the edge k → k+1 runs along the image border
+// (both ends within `tolerance_px` of the same or of adjacent border lines). The
+// border is not part of the object's outline: EPVH creates no hull faces there
+// (METHODS.md: objects cut by an image border must not create border faces).
+std::vector<bool> BorderEdges(const Ring& ring, int width, int height, double tolerance_px = 1e-3);
+
+}  // namespace hullcast::recon

@@ -1,0 +1,1167 @@
+#include "recon/epvh.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#include <Eigen/Dense>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "core/clock.h"
+#include "core/log.h"
+#include "recon/contours.h"
+#include "recon/predicates.h"
+#include "recon/triangulate.h"
+
+namespace hullcast::recon {
+
+Status EpvhOptions::Validate() const {
+  if (!(border_tolerance_px >= 0)) return InvalidArgumentError("border_tolerance_px must be >= 0");
+  if (!(border_margin > 0)) return InvalidArgumentError("border_margin must be > 0");
+  if (!(walk_bound_scale >= 1)) return InvalidArgumentError("walk_bound_scale must be >= 1");
+  if (!(grid_cell_px > 0)) return InvalidArgumentError("grid_cell_px must be > 0");
+  if (!(min_component_volume_ratio >= 0 && min_component_volume_ratio < 1))
+    return InvalidArgumentError("min_component_volume_ratio must be in [0, 1)");
+  if (max_grid_cells < 1 || max_grid_cells > 4096) return InvalidArgumentError("max_grid_cells must be in [1, 4096]");
+  return Status::Ok();
+}
+
+std::string EpvhSummary::ToString() const {
+  std::ostringstream os;
+  os << "cameras " << cameras_used << "/" << cameras << ", contour vertices " << contour_vertices
+     << ", viewing edges " << viewing_edges << ", vertices " << hull_vertices << " (triple " << triple_points
+     << "), faces " << hull_faces << ", triangles " << output_triangles << ", closed " << closed << ", manifold "
+     << manifold << ", degenerate " << degenerate_total() << ", ms " << ms_total << " (prep " << ms_prepare
+     << ", rays " << ms_viewing_edges << ", walks " << ms_walks << ", faces " << ms_faces << ", topo "
+     << ms_topology << ")";
+  return os.str();
+}
+
+namespace {
+
+constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+template <typename Fn>
+void ParallelFor(bool parallel, size_t n, size_t grain, Fn&& fn) {
+  if (!parallel || n <= grain) {
+    for (size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, grain), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) fn(i);
+  });
+}
+
+// One cone face: the plane through a camera centre and a contour edge a → b
+// (undistorted pixels), normal pointing out of the cone.
+struct Face {
+  uint32_t cam;
+  uint32_t prev, next;  // neighbouring faces along the ring
+  Eigen::Vector2d a, b;
+  Eigen::Vector3d n;
+  double d;
+  bool convex_start;  // the contour vertex a (between prev and this face) is convex
+  double Eval(const Eigen::Vector3d& x) const { return n.dot(x) + d; }
+};
+
+// Uniform grid over one camera's contour edges (face ids), CSR layout.
+struct EdgeGrid {
+  double x0 = 0, y0 = 0, cell = 1;
+  int nx = 0, ny = 0;
+  std::vector<uint32_t> start, items;
+
+  template <typename Fn>
+  void ForCellsAlong(const Eigen::Vector2d& p, const Eigen::Vector2d& q, Fn&& fn) const;
+};
+
+struct Cam {
+  const Camera* camera = nullptr;
+  Eigen::Matrix<double, 3, 4> P;
+  Eigen::Matrix3d R, Kinv;
+  Eigen::Vector3d C, axis;
+  uint32_t face_begin = 0, face_end = 0;
+  bool used = false;
+  EdgeGrid grid;
+  Eigen::Vector3d Direction(const Eigen::Vector2d& px) const {
+    return (R.transpose() * (Kinv * Eigen::Vector3d(px.x(), px.y(), 1.0))).normalized();
+  }
+};
+
+// Liang–Barsky clip of p + s (q - p), s in [0, 1], to a box; false when outside.
+bool ClipToBox(Eigen::Vector2d& p, Eigen::Vector2d& q, double x0, double y0, double x1, double y1) {
+  double s0 = 0, s1 = 1;
+  const Eigen::Vector2d d = q - p;
+  const double pp[4] = {-d.x(), d.x(), -d.y(), d.y()};
+  const double qq[4] = {p.x() - x0, x1 - p.x(), p.y() - y0, y1 - p.y()};
+  for (int i = 0; i < 4; ++i) {
+    if (pp[i] == 0) {
+      if (qq[i] < 0) return false;
+      continue;
+    }
+    const double r = qq[i] / pp[i];
+    if (pp[i] < 0) {
+      s0 = std::max(s0, r);
+    } else {
+      s1 = std::min(s1, r);
+    }
+    if (s0 > s1) return false;
+  }
+  const Eigen::Vector2d a = p + s0 * d, b = p + s1 * d;
+  p = a;
+  q = b;
+  return true;
+}
+
+// Calls fn(cell index) for every cell touched by segment pq (conservatively:
+// pieces no longer than a cell, each covered by its bounding box of cells).
+template <typename Fn>
+void EdgeGrid::ForCellsAlong(const Eigen::Vector2d& p0, const Eigen::Vector2d& q0, Fn&& fn) const {
+  if (nx == 0) return;
+  Eigen::Vector2d p = p0, q = q0;
+  if (!ClipToBox(p, q, x0, y0, x0 + nx * cell, y0 + ny * cell)) return;
+  const double len = (q - p).norm();
+  const int pieces = std::max(1, int(std::ceil(len / cell)));
+  int last[4] = {-1, -1, -1, -1};  // recently emitted cells (consecutive pieces overlap)
+  int nlast = 0;
+  constexpr double kSlack = 1e-6;
+  for (int k = 0; k < pieces; ++k) {
+    const Eigen::Vector2d a = p + (q - p) * (double(k) / pieces);
+    const Eigen::Vector2d b = p + (q - p) * (double(k + 1) / pieces);
+    const int cx0 = std::clamp(int(std::floor((std::min(a.x(), b.x()) - x0) / cell - kSlack)), 0, nx - 1);
+    const int cx1 = std::clamp(int(std::floor((std::max(a.x(), b.x()) - x0) / cell + kSlack)), 0, nx - 1);
+    const int cy0 = std::clamp(int(std::floor((std::min(a.y(), b.y()) - y0) / cell - kSlack)), 0, ny - 1);
+    const int cy1 = std::clamp(int(std::floor((std::max(a.y(), b.y()) - y0) / cell + kSlack)), 0, ny - 1);
+    for (int y = cy0; y <= cy1; ++y) {
+      for (int x = cx0; x <= cx1; ++x) {
+        const int c = y * nx + x;
+        bool seen = false;
+        for (int i = 0; i < nlast; ++i) seen |= last[i] == c;
+        if (seen) continue;
+        last[nlast < 4 ? nlast++ : (k & 3)] = c;
+        fn(c);
+      }
+    }
+  }
+}
+
+void BuildGrid(const std::vector<Face>& faces, uint32_t begin, uint32_t end, const EpvhOptions& opt, EdgeGrid& g) {
+  if (begin == end) return;
+  double minx = kInf, miny = kInf, maxx = -kInf, maxy = -kInf;
+  for (uint32_t f = begin; f < end; ++f) {
+    for (const auto& p : {faces[f].a, faces[f].b}) {
+      minx = std::min(minx, p.x());
+      miny = std::min(miny, p.y());
+      maxx = std::max(maxx, p.x());
+      maxy = std::max(maxy, p.y());
+    }
+  }
+  const double span = std::max(maxx - minx, maxy - miny);
+  g.cell = std::max(opt.grid_cell_px, span / opt.max_grid_cells);
+  g.x0 = minx - g.cell;
+  g.y0 = miny - g.cell;
+  g.nx = int((maxx - g.x0) / g.cell) + 2;
+  g.ny = int((maxy - g.y0) / g.cell) + 2;
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (cell, face)
+  pairs.reserve((end - begin) * 3);
+  for (uint32_t f = begin; f < end; ++f) {
+    g.ForCellsAlong(faces[f].a, faces[f].b, [&](int c) { pairs.push_back({uint32_t(c), f}); });
+  }
+  g.start.assign(size_t(g.nx) * g.ny + 1, 0);
+  for (const auto& pr : pairs) ++g.start[pr.first + 1];
+  for (size_t i = 1; i < g.start.size(); ++i) g.start[i] += g.start[i - 1];
+  g.items.resize(pairs.size());
+  std::vector<uint32_t> fill(g.start.begin(), g.start.end() - 1);
+  for (const auto& pr : pairs) g.items[fill[pr.first]++] = pr.second;
+}
+
+// Monotone pseudo-angle in [0, 4) (cheaper than atan2, same order).
+inline double PseudoAngle(double dx, double dy) {
+  const double s = std::abs(dx) + std::abs(dy);
+  if (s == 0) return 0;
+  if (dy >= 0) return dx >= 0 ? dy / s : 1 - dx / s;
+  return dx < 0 ? 2 - dy / s : 3 + dx / s;
+}
+
+// Contour edges of camera j binned by angle around the epipole of camera i
+// (Franco & Boyer's epipolar binning). When the epipole lies outside the
+// silhouette's bounding box (the usual case) every edge is seen within less than
+// half a turn, and the bins span just that range, parametrised by the tangent of
+// the angle to the central direction; otherwise they span the full turn.
+struct PairBins {
+  bool finite = false;
+  bool sector = false;    // tangent bins over [lo, hi] around `centre`
+  Eigen::Vector2d epipole, centre;
+  double lo = 0, hi = 0, scale = 0;
+  int nbins = 0;
+  std::vector<uint32_t> start, items;
+
+  // Bin of a direction from the epipole; -1 when no edge can be hit.
+  int Bin(const Eigen::Vector2d& d) const {
+    if (sector) {
+      const double dt = centre.dot(d);
+      if (!(dt > 0)) return -1;
+      const double u = (centre.x() * d.y() - centre.y() * d.x()) / dt;
+      if (u < lo || u > hi) return -1;
+      return std::clamp(int((u - lo) * scale), 0, nbins - 1);
+    }
+    return std::clamp(int(PseudoAngle(d.x(), d.y()) * scale), 0, nbins - 1);
+  }
+};
+
+void BuildPairBins(const std::vector<Face>& faces, const Cam& cj, const Eigen::Vector3d& Ci, PairBins& pb,
+                   std::atomic<size_t>& collinear) {
+  const Eigen::Vector3d E = cj.P * Ci.homogeneous();
+  const double scale = std::abs(E.x()) + std::abs(E.y()) + std::abs(E.z());
+  if (!(std::abs(E.z()) > 1e-12 * scale)) {
+    pb.finite = false;
+    return;
+  }
+  pb.finite = true;
+  pb.epipole = E.head<2>() / E.z();
+  const uint32_t nf = cj.face_end - cj.face_begin;
+  pb.nbins = int(std::clamp<uint32_t>(nf, 8, 8192));
+  const Eigen::Vector2d e = pb.epipole;
+  // Sector bins when every vertex is strictly in front of the epipole along
+  // the direction to the bounding-box centre with some margin.
+  double minx = kInf, miny = kInf, maxx = -kInf, maxy = -kInf;
+  for (uint32_t f = cj.face_begin; f < cj.face_end; ++f) {
+    minx = std::min(minx, faces[f].a.x());
+    maxx = std::max(maxx, faces[f].a.x());
+    miny = std::min(miny, faces[f].a.y());
+    maxy = std::max(maxy, faces[f].a.y());
+  }
+  const Eigen::Vector2d c = Eigen::Vector2d(0.5 * (minx + maxx), 0.5 * (miny + maxy)) - e;
+  pb.sector = false;
+  if (c.norm() > 0) {
+    pb.centre = c.normalized();
+    double lo = kInf, hi = -kInf;
+    bool ok = true;
+    for (uint32_t f = cj.face_begin; f < cj.face_end && ok; ++f) {
+      const Eigen::Vector2d d = faces[f].a - e;
+      const double dt = pb.centre.dot(d);
+      if (!(dt > 1e-3 * d.norm())) {
+        ok = false;
+        break;
+      }
+      const double u = (pb.centre.x() * d.y() - pb.centre.y() * d.x()) / dt;
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+    }
+    if (ok && hi - lo < 1e3) {
+      pb.sector = true;
+      pb.lo = lo;
+      pb.hi = hi;
+      pb.scale = pb.nbins / std::max(hi - lo, 1e-300);
+    }
+  }
+  if (!pb.sector) pb.scale = pb.nbins / 4.0;
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  pairs.reserve(nf * 3);
+  for (uint32_t f = cj.face_begin; f < cj.face_end; ++f) {
+    const Face& F = faces[f];
+    const Eigen::Vector2d da = F.a - e, db = F.b - e;
+    if (Orient2dSign(e, F.a, F.b) == 0) {
+      collinear.fetch_add(1, std::memory_order_relaxed);
+      for (int b = 0; b < pb.nbins; ++b) pairs.push_back({uint32_t(b), f});
+      continue;
+    }
+    if (pb.sector) {
+      int b0 = pb.Bin(da), b1 = pb.Bin(db);
+      if (b0 > b1) std::swap(b0, b1);
+      for (int b = std::max(0, b0 - 1); b <= std::min(pb.nbins - 1, b1 + 1); ++b) pairs.push_back({uint32_t(b), f});
+      continue;
+    }
+    const int b0 = pb.Bin(da), b1 = pb.Bin(db);
+    const double a0 = PseudoAngle(da.x(), da.y()), a1 = PseudoAngle(db.x(), db.y());
+    const int lo = std::min(b0, b1), hi = std::max(b0, b1);
+    if (std::abs(a1 - a0) <= 2.0) {
+      for (int b = lo - 1; b <= hi + 1; ++b) pairs.push_back({uint32_t((b + pb.nbins) % pb.nbins), f});
+    } else {
+      for (int b = hi - 1; b <= pb.nbins; ++b) pairs.push_back({uint32_t((b + pb.nbins) % pb.nbins), f});
+      for (int b = 0; b <= lo + 1; ++b) pairs.push_back({uint32_t(b % pb.nbins), f});
+    }
+  }
+  pb.start.assign(pb.nbins + 1, 0);
+  for (const auto& pr : pairs) ++pb.start[pr.first + 1];
+  for (int i = 1; i <= pb.nbins; ++i) pb.start[i] += pb.start[i - 1];
+  pb.items.resize(pairs.size());
+  std::vector<uint32_t> fill(pb.start.begin(), pb.start.end() - 1);
+  for (const auto& pr : pairs) pb.items[fill[pr.first]++] = pr.second;
+}
+
+struct Bound {
+  double t;
+  uint32_t gen;  // kNone: the camera centre (t = 0) or infinity
+};
+struct Interval {
+  Bound lo, hi;
+};
+
+// Sorted generator triple packed in 64 bits (21 bits per face id).
+using Key = uint64_t;
+inline Key MakeKey(uint32_t a, uint32_t b, uint32_t c) {
+  if (a > b) std::swap(a, b);
+  if (b > c) std::swap(b, c);
+  if (a > b) std::swap(a, b);
+  return (uint64_t(a) << 42) | (uint64_t(b) << 21) | uint64_t(c);
+}
+inline std::array<uint32_t, 3> KeyGens(Key k) {
+  return {uint32_t(k >> 42), uint32_t((k >> 21) & 0x1FFFFF), uint32_t(k & 0x1FFFFF)};
+}
+constexpr uint32_t kMaxFaces = 1u << 21;
+
+struct Vertex {
+  std::array<uint32_t, 3> gens;       // sorted
+  std::array<int32_t, 3> nbr{-1, -1, -1};  // nbr[q]: neighbour along the line of the gens other than gens[q]
+  Eigen::Vector3d x;
+};
+constexpr int32_t kFailed = -2;
+
+struct WalkResult {
+  bool ok = false;
+  int failure = 0;  // 1 parallel, 2 unbounded, 3 centre
+  Key key = 0;
+  Eigen::Vector3d x;
+};
+
+class Hull {
+ public:
+  Hull(const std::vector<EpvhView>& views, const EpvhOptions& opt) : views_(views), opt_(opt) {}
+
+  EpvhResult Run();
+
+ private:
+  void Prepare();
+  void ViewingEdges();
+  void Walks();
+  void Faces();
+  void DropPhantoms();
+  WalkResult Walk(const Vertex& v, int q) const;
+  bool SameCam(uint32_t a, uint32_t b) const { return faces_[a].cam == faces_[b].cam; }
+  // Face `a`'s side of the contour vertex it shares with adjacent face `c` is convex.
+  bool ConvexBetween(uint32_t a, uint32_t c) const {
+    return faces_[a].prev == c ? faces_[a].convex_start : faces_[c].convex_start;
+  }
+  int32_t FindOrAdd(Key key, const Eigen::Vector3d& x, bool& created);
+
+  const std::vector<EpvhView>& views_;
+  const EpvhOptions& opt_;
+  std::vector<Cam> cams_;
+  std::vector<Face> faces_;
+  std::vector<PairBins> bins_;  // [i * N + j]
+  std::vector<Vertex> verts_;
+  std::unordered_map<Key, int32_t> index_;
+  Eigen::Vector3d box_lo_, box_hi_;
+  TriangleMesh mesh_;
+  EpvhSummary s_;
+  std::atomic<size_t> collinear_{0}, parallel_{0};
+};
+
+int32_t Hull::FindOrAdd(Key key, const Eigen::Vector3d& x, bool& created) {
+  auto [it, inserted] = index_.try_emplace(key, int32_t(verts_.size()));
+  created = inserted;
+  if (inserted) {
+    Vertex v;
+    v.gens = KeyGens(key);
+    v.x = x;
+    verts_.push_back(v);
+  }
+  return it->second;
+}
+
+void Hull::Prepare() {
+  const size_t n = views_.size();
+  cams_.resize(n);
+  s_.cameras = n;
+  for (size_t c = 0; c < n; ++c) {
+    const EpvhView& view = views_[c];
+    Cam& cam = cams_[c];
+    cam.camera = &view.camera;
+    cam.R = view.camera.cam_from_world.rotation;
+    cam.Kinv = view.camera.K.inverse();
+    cam.C = view.camera.Center();
+    cam.axis = cam.R.transpose().col(2);
+    cam.P = view.camera.K * view.camera.cam_from_world.ToMatrix();
+    cam.face_begin = cam.face_end = uint32_t(faces_.size());
+    const size_t nv = VertexCount(view.silhouette);
+    s_.contour_vertices += nv;
+    if (nv == 0) {
+      ++s_.empty_views;
+      cam.used = !opt_.skip_empty_views;  // used with no faces: the hull is empty
+      continue;
+    }
+    cam.used = true;
+    const bool distorted = !view.camera.distortion.IsZero();
+    const double margin = opt_.border_margin * std::max(view.camera.width, view.camera.height);
+    const int W = view.camera.width, H = view.camera.height;
+    for (const PolygonWithHoles& poly : view.silhouette) {
+      for (size_t r = 0; r <= poly.holes.size(); ++r) {
+        const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
+        if (src.size() < 3) continue;
+        const bool want_positive = r == 0;
+        Ring ring = src;
+        std::vector<bool> border(ring.size(), false);
+        if (r == 0 && W > 0 && H > 0) border = BorderEdges(ring, W, H, opt_.border_tolerance_px);
+        std::vector<Eigen::Vector2d> outward(ring.size(), Eigen::Vector2d::Zero());
+        for (size_t k = 0; k < ring.size(); ++k) {
+          const auto& p = ring[k];
+          const double t = opt_.border_tolerance_px;
+          if (std::abs(p.x() + 0.5) <= t) outward[k].x() = -1;
+          if (std::abs(p.x() - (W - 0.5)) <= t) outward[k].x() = 1;
+          if (std::abs(p.y() + 0.5) <= t) outward[k].y() = -1;
+          if (std::abs(p.y() - (H - 0.5)) <= t) outward[k].y() = 1;
+        }
+        if (distorted) {
+          for (auto& p : ring) p = view.camera.UndistortPixel(p);
+        }
+        // Push border runs outwards: b1, b1', ..., bk', bk (see header).
+        Ring out;
+        const size_t m = ring.size();
+        size_t nborder = 0;
+        for (bool b : border) nborder += b;
+        s_.border_edges += nborder;
+        if (nborder == 0) {
+          out = ring;
+        } else if (nborder == m) {
+          for (size_t k = 0; k < m; ++k) out.push_back(ring[k] + margin * outward[k]);
+        } else {
+          for (size_t k = 0; k < m; ++k) {
+            const bool in_edge = border[(k + m - 1) % m];  // edge (k-1 → k) on the border
+            const bool out_edge = border[k];               // edge (k → k+1) on the border
+            if (!in_edge && !out_edge) {
+              out.push_back(ring[k]);
+            } else if (!in_edge && out_edge) {
+              out.push_back(ring[k]);
+              out.push_back(ring[k] + margin * outward[k]);
+            } else if (in_edge && out_edge) {
+              out.push_back(ring[k] + margin * outward[k]);
+            } else {
+              out.push_back(ring[k] + margin * outward[k]);
+              out.push_back(ring[k]);
+            }
+          }
+        }
+        // Drop repeated points; orientation as required by the ring's role.
+        Ring clean;
+        for (const auto& p : out) {
+          if (clean.empty() || (p - clean.back()).squaredNorm() > 0) clean.push_back(p);
+        }
+        while (clean.size() > 1 && clean.front() == clean.back()) clean.pop_back();
+        if (clean.size() < 3) continue;
+        if ((SignedArea(clean) > 0) != want_positive) Reverse(clean);
+        const uint32_t first = uint32_t(faces_.size());
+        const uint32_t cnt = uint32_t(clean.size());
+        for (uint32_t k = 0; k < cnt; ++k) {
+          Face F;
+          F.cam = uint32_t(c);
+          F.prev = first + (k + cnt - 1) % cnt;
+          F.next = first + (k + 1) % cnt;
+          F.a = clean[k];
+          F.b = clean[(k + 1) % cnt];
+          const Eigen::Vector2d& pa = clean[(k + cnt - 1) % cnt];
+          F.convex_start = Orient2dSign(pa, F.a, F.b) > 0;
+          // Plane through C, a and b; outward = away from the foreground, which
+          // lies on the left of a → b (positive orientation, core/polygon.h).
+          const Eigen::Vector3d da = cam.Direction(F.a), db = cam.Direction(F.b);
+          Eigen::Vector3d nrm = da.cross(db);
+          const Eigen::Vector2d e = F.b - F.a;
+          const Eigen::Vector2d inside = 0.5 * (F.a + F.b) + Eigen::Vector2d(-e.y(), e.x());
+          if (nrm.dot(cam.Direction(inside)) > 0) nrm = -nrm;
+          const double len = nrm.norm();
+          F.n = len > 0 ? Eigen::Vector3d(nrm / len) : nrm;
+          F.d = -F.n.dot(cam.C);
+          faces_.push_back(F);
+        }
+      }
+    }
+    cam.face_end = uint32_t(faces_.size());
+  }
+  s_.cone_faces = faces_.size();
+  for (const Cam& c : cams_) s_.cameras_used += c.used;
+  ParallelFor(opt_.parallel, n, 1, [&](size_t c) { BuildGrid(faces_, cams_[c].face_begin, cams_[c].face_end, opt_, cams_[c].grid); });
+  bins_.resize(n * n);
+  ParallelFor(opt_.parallel, n * n, 4, [&](size_t ij) {
+    const size_t i = ij / n, j = ij % n;
+    if (i == j || !cams_[i].used || !cams_[j].used || cams_[i].face_begin == cams_[i].face_end) return;
+    BuildPairBins(faces_, cams_[j], cams_[i].C, bins_[ij], collinear_);
+  });
+  for (size_t ij = 0; ij < n * n; ++ij) {
+    const size_t i = ij / n, j = ij % n;
+    if (i != j && cams_[i].used && cams_[j].used && cams_[j].face_begin != cams_[j].face_end && !bins_[ij].finite &&
+        cams_[i].face_begin != cams_[i].face_end)
+      ++s_.epipole_at_infinity;
+  }
+}
+
+void Hull::ViewingEdges() {
+  const size_t n = cams_.size();
+  struct RayOut {
+    std::vector<Interval> edges;
+    uint8_t centre = 0, unbounded = 0;
+  };
+  std::vector<RayOut> rays(faces_.size());
+  ParallelFor(opt_.parallel, faces_.size(), 64, [&](size_t f) {
+    const Face& F = faces_[f];
+    const Cam& ci = cams_[F.cam];
+    const Eigen::Vector3d D = ci.Direction(F.a);  // ray of the contour vertex at the start of face f
+    std::vector<Interval> cur{{{0.0, kNone}, {kInf, kNone}}}, next, mine;
+    struct Crossing {
+      double t;
+      uint32_t gen;
+      bool entering;
+    };
+    std::vector<Crossing> xs;
+    size_t collinear = 0, parallel = 0;
+    for (size_t j = 0; j < n && !cur.empty(); ++j) {
+      const Cam& cj = cams_[j];
+      if (j == F.cam || !cj.used) continue;
+      if (cj.face_begin == cj.face_end) {  // a used view without faces sees nothing: empty cone
+        cur.clear();
+        break;
+      }
+      const Eigen::Vector3d E = cj.P * ci.C.homogeneous();
+      const Eigen::Vector3d A = cj.P * D.homogeneous().eval().cwiseProduct(Eigen::Vector4d(1, 1, 1, 0));
+      if (E.z() <= 0 && A.z() <= 0) {  // the whole ray is behind camera j
+        cur.clear();
+        break;
+      }
+      xs.clear();
+      const PairBins& pb = bins_[F.cam * n + j];
+      auto test = [&](uint32_t g, const Eigen::Vector2d& e, const Eigen::Vector2d& e2, const Eigen::Vector2d& dir2) {
+        const Face& G = faces_[g];
+        const int sa = Orient2dSign(e, e2, G.a), sb = Orient2dSign(e, e2, G.b);
+        if (sa == 0 || sb == 0) ++collinear;
+        if ((sa > 0) == (sb > 0)) return;
+        const Eigen::Vector2d ab = G.b - G.a;
+        const double den = dir2.x() * ab.y() - dir2.y() * ab.x();
+        const double num = (G.a - e).x() * ab.y() - (G.a - e).y() * ab.x();
+        if (den == 0 || num / den < 0) return;  // crossing behind the start of the half-line
+        const double nd = G.n.dot(D);
+        if (nd == 0) {
+          ++parallel;
+          return;
+        }
+        const double t = -G.Eval(ci.C) / nd;
+        if (!(t > 0) || !(E.z() + t * A.z() > 0)) return;
+        xs.push_back({t, g, nd < 0});
+      };
+      if (pb.finite) {
+        const Eigen::Vector2d e = pb.epipole;
+        const double sgn = E.z() > 0 ? 1.0 : -1.0;
+        Eigen::Vector2d dir2(sgn * (A.x() * E.z() - E.x() * A.z()), sgn * (A.y() * E.z() - E.y() * A.z()));
+        const double dn = dir2.norm();
+        if (!(dn > 0)) {  // the ray passes through camera j's centre
+          ++collinear;
+          cur.clear();
+          break;
+        }
+        dir2 *= 64.0 / dn;
+        const Eigen::Vector2d e2 = e + dir2;
+        const int b = pb.Bin(dir2);
+        if (b >= 0) {
+          for (uint32_t k = pb.start[b]; k < pb.start[b + 1]; ++k) test(pb.items[k], e, e2, dir2);
+        }
+      } else {
+        // Epipole at infinity: the projected ray is the line through the
+        // projections of two of its points; scan every edge.
+        const Eigen::Vector3d X1 = ci.C + D, X2 = ci.C + 2 * D;
+        const Eigen::Vector3d h1 = cj.P * X1.homogeneous(), h2 = cj.P * X2.homogeneous();
+        if (h1.z() <= 0 || h2.z() <= 0) {
+          cur.clear();
+          break;
+        }
+        const Eigen::Vector2d p1 = h1.head<2>() / h1.z(), p2 = h2.head<2>() / h2.z();
+        const Eigen::Vector2d dir2 = (p2 - p1).normalized() * 64.0;
+        const Eigen::Vector2d e = p1 - dir2 * 1e6;
+        for (uint32_t g = cj.face_begin; g < cj.face_end; ++g) test(g, e, e + dir2, dir2);
+      }
+      std::sort(xs.begin(), xs.end(), [](const Crossing& a, const Crossing& b) { return a.t < b.t; });
+      mine.clear();
+      if (xs.empty()) {
+        // No crossing: the visible part of the ray is wholly in or out of the
+        // silhouette; decide with one point of it.
+        const Eigen::Vector3d X = E.z() > 0 ? Eigen::Vector3d(ci.C + 1e-9 * D) : Eigen::Vector3d(ci.C + 1e9 * D);
+        const Eigen::Vector3d h = cj.P * X.homogeneous();
+        bool inside = false;
+        // The faces of camera j describe its (undistorted, pushed-out) silhouette; test against them.
+        if (h.z() > 0) {
+          const Eigen::Vector2d p = h.head<2>() / h.z();
+          bool in = false;
+          for (uint32_t g = cj.face_begin; g < cj.face_end; ++g) {
+            const Face& G = faces_[g];
+            if ((G.a.y() > p.y()) != (G.b.y() > p.y())) {
+              const double x = G.a.x() + (p.y() - G.a.y()) * (G.b.x() - G.a.x()) / (G.b.y() - G.a.y());
+              if (p.x() < x) in = !in;
+            }
+          }
+          inside = in;
+        }
+        if (inside) mine.push_back({{0.0, kNone}, {kInf, kNone}});
+      } else {
+        bool inside = !xs.front().entering;
+        Bound start{0.0, kNone};
+        for (const Crossing& x : xs) {
+          if (x.entering) {
+            if (!inside) {
+              start = {x.t, x.gen};
+              inside = true;
+            }
+          } else if (inside) {
+            mine.push_back({start, {x.t, x.gen}});
+            inside = false;
+          }
+        }
+        if (inside) mine.push_back({start, {kInf, kNone}});
+      }
+      // cur ∩ mine
+      next.clear();
+      size_t a = 0, b = 0;
+      while (a < cur.size() && b < mine.size()) {
+        const Bound lo = cur[a].lo.t >= mine[b].lo.t ? cur[a].lo : mine[b].lo;
+        const Bound hi = cur[a].hi.t <= mine[b].hi.t ? cur[a].hi : mine[b].hi;
+        if (lo.t < hi.t) next.push_back({lo, hi});
+        if (cur[a].hi.t < mine[b].hi.t) {
+          ++a;
+        } else {
+          ++b;
+        }
+      }
+      cur.swap(next);
+    }
+    RayOut& out = rays[f];
+    for (const Interval& iv : cur) {
+      if (iv.lo.gen == kNone) {
+        out.centre = 1;
+        continue;
+      }
+      if (iv.hi.gen == kNone) {
+        out.unbounded = 1;
+        continue;
+      }
+      out.edges.push_back(iv);
+    }
+    if (collinear) collinear_.fetch_add(collinear, std::memory_order_relaxed);
+    if (parallel) parallel_.fetch_add(parallel, std::memory_order_relaxed);
+  });
+  // Merge in face order (deterministic).
+  box_lo_ = Eigen::Vector3d::Constant(kInf);
+  box_hi_ = Eigen::Vector3d::Constant(-kInf);
+  for (uint32_t f = 0; f < faces_.size(); ++f) {
+    const RayOut& r = rays[f];
+    s_.centre_inside_rays += r.centre;
+    s_.unbounded_rays += r.unbounded;
+    if (r.edges.empty()) continue;
+    const Face& F = faces_[f];
+    const Cam& ci = cams_[F.cam];
+    const Eigen::Vector3d D = ci.Direction(F.a);
+    for (const Interval& iv : r.edges) {
+      bool c0, c1;
+      const Key k0 = MakeKey(F.prev, uint32_t(f), iv.lo.gen), k1 = MakeKey(F.prev, uint32_t(f), iv.hi.gen);
+      if (k0 == k1) continue;
+      const int32_t v0 = FindOrAdd(k0, ci.C + iv.lo.t * D, c0);
+      const int32_t v1 = FindOrAdd(k1, ci.C + iv.hi.t * D, c1);
+      // The ray slot is the one whose excluded generator is the other camera's face.
+      auto slot = [&](int32_t v, uint32_t g) {
+        const auto& gs = verts_[v].gens;
+        return gs[0] == g ? 0 : gs[1] == g ? 1 : 2;
+      };
+      const int q0 = slot(v0, iv.lo.gen), q1 = slot(v1, iv.hi.gen);
+      if (verts_[v0].nbr[q0] != -1 || verts_[v1].nbr[q1] != -1) {
+        ++s_.walk_conflicts;
+        continue;
+      }
+      verts_[v0].nbr[q0] = v1;
+      verts_[v1].nbr[q1] = v0;
+      ++s_.viewing_edges;
+      for (const auto& x : {verts_[v0].x, verts_[v1].x}) {
+        box_lo_ = box_lo_.cwiseMin(x);
+        box_hi_ = box_hi_.cwiseMax(x);
+      }
+    }
+  }
+  if (s_.viewing_edges > 0) {
+    const Eigen::Vector3d c = 0.5 * (box_lo_ + box_hi_);
+    const Eigen::Vector3d h = 0.5 * opt_.walk_bound_scale * (box_hi_ - box_lo_) + Eigen::Vector3d::Constant(1e-9);
+    box_lo_ = c - h;
+    box_hi_ = c + h;
+  }
+}
+
+WalkResult Hull::Walk(const Vertex& v, int q) const {
+  WalkResult res;
+  const uint32_t c = v.gens[q], a = v.gens[(q + 1) % 3], b = v.gens[(q + 2) % 3];
+  const Face &Fa = faces_[a], &Fb = faces_[b], &Fc = faces_[c];
+  Eigen::Vector3d dir = Fa.n.cross(Fb.n);
+  const double dl = dir.norm();
+  if (!(dl > 1e-12)) {
+    res.failure = 1;
+    return res;
+  }
+  dir /= dl;
+  // Which way along the line: see the header and the comments at each case.
+  bool want_inside_c = true;  // n_c · dir < 0
+  if (SameCam(a, b)) {
+    want_inside_c = true;  // the viewing ray, towards the inside of the other camera's cone
+  } else if (SameCam(c, a)) {
+    want_inside_c = ConvexBetween(a, c);  // along face a away from the contour vertex it shares with c
+  } else if (SameCam(c, b)) {
+    want_inside_c = ConvexBetween(b, c);
+  }
+  const double nc = Fc.n.dot(dir);
+  if (nc == 0) {
+    res.failure = 1;
+    return res;
+  }
+  if ((nc < 0) != want_inside_c) dir = -dir;
+
+  // Bounds: the scaled box of the viewing edges.
+  double t_end = kInf;
+  for (int k = 0; k < 3; ++k) {
+    if (dir[k] > 0) t_end = std::min(t_end, (box_hi_[k] - v.x[k]) / dir[k]);
+    if (dir[k] < 0) t_end = std::min(t_end, (box_lo_[k] - v.x[k]) / dir[k]);
+  }
+  if (!(t_end > 0)) {
+    res.failure = 2;
+    return res;
+  }
+  uint32_t best = kNone;
+  int failure_if_none = 2;
+  if (!SameCam(a, b)) {
+    // Extent events: the line leaves the wedge of face a or b through the ray
+    // of one of its end vertices; the neighbouring face takes over.
+    for (uint32_t x : {a, b}) {
+      const Face& Fx = faces_[x];
+      const Cam& cx = cams_[Fx.cam];
+      for (uint32_t y : {Fx.prev, Fx.next}) {
+        if (y == c) continue;
+        const Face& Fy = faces_[y];
+        const double den = Fy.n.dot(dir);
+        if (den == 0) continue;
+        const double t = -Fy.Eval(v.x) / den;
+        if (!(t > 0) || !(t < t_end)) continue;
+        if (!((v.x + t * dir - cx.C).dot(cx.axis) > 0)) continue;  // the back half of the ray's line
+        t_end = t;
+        best = y;
+      }
+    }
+  } else {
+    const Cam& ci = cams_[Fa.cam];
+    const double towards = (ci.C - v.x).dot(dir);
+    if (towards > 0 && towards < t_end) {
+      t_end = towards;
+      failure_if_none = 3;
+    }
+  }
+  // Exit events: the line leaves the cone of another camera k.
+  for (size_t k = 0; k < cams_.size(); ++k) {
+    const Cam& ck = cams_[k];
+    if (!ck.used || k == Fa.cam || k == Fb.cam || ck.face_begin == ck.face_end) continue;
+    const Eigen::Vector3d h0 = ck.P * v.x.homogeneous();
+    const Eigen::Vector3d hd = ck.P.leftCols<3>() * dir;
+    if (!(h0.z() > 0)) continue;  // numerically outside cone k already
+    double t1 = t_end;
+    double z1 = h0.z() + t1 * hd.z();
+    if (!(z1 > 1e-6 * h0.z())) {
+      t1 = (1e-6 * h0.z() - h0.z()) / hd.z();
+      z1 = 1e-6 * h0.z();
+    }
+    const Eigen::Vector2d p0 = h0.head<2>() / h0.z();
+    const Eigen::Vector2d p1 = (h0 + t1 * hd).head<2>() / z1;
+    ck.grid.ForCellsAlong(p0, p1, [&](int cell) {
+      for (uint32_t i = ck.grid.start[cell]; i < ck.grid.start[cell + 1]; ++i) {
+        const uint32_t h = ck.grid.items[i];
+        if (h == v.gens[0] || h == v.gens[1] || h == v.gens[2]) continue;
+        const Face& Fh = faces_[h];
+        const int o1 = Orient2dSign(p0, p1, Fh.a), o2 = Orient2dSign(p0, p1, Fh.b);
+        if ((o1 > 0) == (o2 > 0)) continue;
+        if (Orient2dSign(Fh.a, Fh.b, p0) <= 0 || Orient2dSign(Fh.a, Fh.b, p1) > 0) continue;
+        const double den = Fh.n.dot(dir);
+        if (!(den > 0)) continue;  // leaving the cone means crossing to the outer side
+        const double t = -Fh.Eval(v.x) / den;
+        if (!(t > 0) || !(t < t_end)) continue;
+        t_end = t;
+        best = h;
+      }
+    });
+  }
+  if (best == kNone) {
+    res.failure = failure_if_none;
+    return res;
+  }
+  res.ok = true;
+  res.key = MakeKey(a, b, best);
+  res.x = v.x + t_end * dir;
+  return res;
+}
+
+void Hull::Walks() {
+  struct Task {
+    int32_t v;
+    int q;
+  };
+  std::vector<Task> tasks;
+  for (int32_t v = 0; v < int32_t(verts_.size()); ++v) {
+    for (int q = 0; q < 3; ++q) {
+      if (verts_[v].nbr[q] == -1) tasks.push_back({v, q});
+    }
+  }
+  std::vector<WalkResult> results;
+  while (!tasks.empty()) {
+    ++s_.walk_rounds;
+    s_.walks += tasks.size();
+    results.assign(tasks.size(), WalkResult{});
+    ParallelFor(opt_.parallel, tasks.size(), 32, [&](size_t i) { results[i] = Walk(verts_[tasks[i].v], tasks[i].q); });
+    std::vector<Task> next_tasks;
+    for (size_t i = 0; i < tasks.size(); ++i) {
+      const Task t = tasks[i];
+      const WalkResult& r = results[i];
+      if (verts_[t.v].nbr[t.q] != -1) {
+        // Already linked by the walk from the other end in this round.
+        if (r.ok && verts_[t.v].nbr[t.q] >= 0) {
+          const auto it = index_.find(r.key);
+          if (it == index_.end() || it->second != verts_[t.v].nbr[t.q]) ++s_.walk_conflicts;
+        }
+        continue;
+      }
+      if (!r.ok) {
+        if (r.failure == 1) ++s_.parallel_faces;
+        if (r.failure == 2) ++s_.unbounded_walks;
+        if (r.failure == 3) ++s_.centre_inside_rays;
+        verts_[t.v].nbr[t.q] = kFailed;
+        continue;
+      }
+      const uint32_t excluded = verts_[t.v].gens[t.q];
+      bool created;
+      const int32_t w = FindOrAdd(r.key, r.x, created);
+      // The slot of w on the same line: its excluded generator is the new one.
+      const auto& vg = verts_[t.v].gens;
+      const auto& wg = verts_[w].gens;
+      int qw = -1;
+      for (int k = 0; k < 3; ++k) {
+        if (wg[k] != vg[(t.q + 1) % 3] && wg[k] != vg[(t.q + 2) % 3]) qw = k;
+      }
+      (void)excluded;
+      if (qw < 0 || w == t.v) {
+        ++s_.walk_conflicts;
+        verts_[t.v].nbr[t.q] = kFailed;
+        continue;
+      }
+      if (verts_[w].nbr[qw] != -1) {
+        if (verts_[w].nbr[qw] != t.v) {
+          ++s_.walk_conflicts;
+          verts_[t.v].nbr[t.q] = kFailed;
+        } else {
+          verts_[t.v].nbr[t.q] = w;
+        }
+        continue;
+      }
+      verts_[t.v].nbr[t.q] = w;
+      verts_[w].nbr[qw] = t.v;
+      if (created) {
+        for (int k = 0; k < 3; ++k) {
+          if (verts_[w].nbr[k] == -1) next_tasks.push_back({w, k});
+        }
+      }
+    }
+    tasks.swap(next_tasks);
+  }
+}
+
+void Hull::Faces() {
+  const size_t nv = verts_.size();
+  // Vertices of each face (CSR).
+  std::vector<uint32_t> start(faces_.size() + 1, 0), items(nv * 3);
+  for (const Vertex& v : verts_) {
+    for (uint32_t g : v.gens) ++start[g + 1];
+  }
+  for (size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (uint32_t i = 0; i < nv; ++i) {
+      for (uint32_t g : verts_[i].gens) items[fill[g]++] = i;
+    }
+  }
+  struct FaceOut {
+    std::vector<Triangle> tris;
+    size_t open = 0, forced = 0, polygons = 0;
+  };
+  std::vector<FaceOut> outs(faces_.size());
+  ParallelFor(opt_.parallel, faces_.size(), 64, [&](size_t f) {
+    const uint32_t b = start[f], e = start[f + 1];
+    if (e - b < 3) return;
+    FaceOut& out = outs[f];
+    const Face& F = faces_[f];
+    // In-face neighbours of vertex v: (neighbour, other generator of that edge).
+    auto in_face = [&](uint32_t v, std::array<std::pair<int32_t, uint32_t>, 2>& nb) {
+      const Vertex& V = verts_[v];
+      const int qf = V.gens[0] == f ? 0 : V.gens[1] == f ? 1 : 2;
+      const int q1 = (qf + 1) % 3, q2 = (qf + 2) % 3;
+      nb[0] = {V.nbr[q1], V.gens[q2]};  // slot q1 excludes gens[q1]: line (f, gens[q2])
+      nb[1] = {V.nbr[q2], V.gens[q1]};
+    };
+    std::vector<uint32_t> local(items.begin() + b, items.begin() + e);
+    std::sort(local.begin(), local.end());
+    std::vector<uint8_t> visited(local.size(), 0);
+    auto local_index = [&](uint32_t v) -> int {
+      auto it = std::lower_bound(local.begin(), local.end(), v);
+      return (it != local.end() && *it == v) ? int(it - local.begin()) : -1;
+    };
+    struct Loop {
+      std::vector<uint32_t> verts;
+      std::vector<uint32_t> other;  // other generator of edge verts[k] → verts[k+1]
+    };
+    std::vector<Loop> loops;
+    for (size_t s = 0; s < local.size(); ++s) {
+      if (visited[s]) continue;
+      Loop loop;
+      std::array<std::pair<int32_t, uint32_t>, 2> nb;
+      uint32_t cur = local[s];
+      in_face(cur, nb);
+      visited[s] = 1;
+      int32_t nxt = nb[0].first;
+      uint32_t line = nb[0].second;
+      bool ok = true;
+      loop.verts.push_back(cur);
+      while (true) {
+        if (nxt < 0) {
+          ok = false;
+          break;
+        }
+        loop.other.push_back(line);
+        std::array<std::pair<int32_t, uint32_t>, 2> wb;
+        in_face(uint32_t(nxt), wb);
+        int back = wb[0].second == line ? 0 : wb[1].second == line ? 1 : -1;
+        if (back < 0 || wb[back].first != int32_t(cur)) {
+          ok = false;
+          break;
+        }
+        if (uint32_t(nxt) == local[s]) break;
+        const int li = local_index(uint32_t(nxt));
+        if (li < 0 || visited[li]) {
+          ok = false;
+          break;
+        }
+        visited[li] = 1;
+        loop.verts.push_back(uint32_t(nxt));
+        cur = uint32_t(nxt);
+        nxt = wb[1 - back].first;
+        line = wb[1 - back].second;
+      }
+      if (!ok || loop.verts.size() < 3) {
+        ++out.open;
+        continue;
+      }
+      // Orientation: counter-clockwise seen from outside when the face lies on
+      // the left of every edge, i.e. on the side of the neighbouring face's plane
+      // the hull occupies (inside it, or outside at a reflex contour vertex).
+      double vote = 0;
+      const size_t m = loop.verts.size();
+      for (size_t k = 0; k < m; ++k) {
+        const Eigen::Vector3d& p = verts_[loop.verts[k]].x;
+        const Eigen::Vector3d& q = verts_[loop.verts[(k + 1) % m]].x;
+        const uint32_t g = loop.other[k];
+        const Eigen::Vector3d left = F.n.cross(q - p);
+        const double side = faces_[g].n.dot(left);
+        const bool want_inside = SameCam(uint32_t(f), g) ? ConvexBetween(uint32_t(f), g) : true;
+        vote += (side < 0) == want_inside ? 1 : -1;
+      }
+      if (vote < 0) {
+        std::reverse(loop.verts.begin(), loop.verts.end());
+      }
+      loops.push_back(std::move(loop));
+    }
+    if (loops.empty()) return;
+    // 2D coordinates in the face plane, orientation preserved (drop the
+    // dominant axis of the outward normal).
+    int ax = 0;
+    for (int k = 1; k < 3; ++k) {
+      if (std::abs(F.n[k]) > std::abs(F.n[ax])) ax = k;
+    }
+    int u = (ax + 1) % 3, w = (ax + 2) % 3;
+    if (F.n[ax] < 0) std::swap(u, w);
+    std::vector<std::vector<Eigen::Vector2d>> rings(loops.size());
+    std::vector<double> areas(loops.size());
+    for (size_t l = 0; l < loops.size(); ++l) {
+      for (uint32_t v : loops[l].verts) rings[l].emplace_back(verts_[v].x[u], verts_[v].x[w]);
+      areas[l] = SignedArea(rings[l]);
+    }
+    std::vector<size_t> outers, holes;
+    for (size_t l = 0; l < loops.size(); ++l) (areas[l] >= 0 ? outers : holes).push_back(l);
+    std::vector<std::vector<size_t>> holes_of(outers.size());
+    for (size_t h : holes) {
+      // The smallest outer loop containing the hole.
+      int best = -1;
+      for (size_t o = 0; o < outers.size(); ++o) {
+        PolygonWithHoles poly;
+        poly.outer = rings[outers[o]];
+        bool inside = true;
+        for (size_t k = 0; k < rings[h].size() && k < 1; ++k) inside = Contains(poly, rings[h][k]);
+        if (!inside) {
+          // The first vertex may lie on a shared boundary; try the centroid of an edge.
+          inside = Contains(poly, 0.5 * (rings[h][0] + rings[h][1]));
+        }
+        if (inside && (best < 0 || areas[outers[o]] < areas[outers[best]])) best = int(o);
+      }
+      if (best < 0) {
+        ++out.open;  // orphan hole: orientation or nesting failed
+        continue;
+      }
+      holes_of[best].push_back(h);
+    }
+    for (size_t o = 0; o < outers.size(); ++o) {
+      std::vector<std::vector<Eigen::Vector2d>> poly{rings[outers[o]]};
+      std::vector<uint32_t> ids = loops[outers[o]].verts;
+      for (size_t h : holes_of[o]) {
+        poly.push_back(rings[h]);
+        ids.insert(ids.end(), loops[h].verts.begin(), loops[h].verts.end());
+      }
+      TriangulationStats ts;
+      const auto tris = TriangulatePolygon(poly, &ts);
+      out.forced += ts.forced_ears;
+      ++out.polygons;
+      for (const auto& t : tris) out.tris.push_back({VertexId(ids[t[0]]), VertexId(ids[t[1]]), VertexId(ids[t[2]])});
+    }
+  });
+  // Assemble: keep referenced vertices only, in first-use order.
+  std::vector<int32_t> remap(nv, -1);
+  for (FaceOut& o : outs) {
+    s_.open_loops += o.open;
+    s_.forced_ears += o.forced;
+    s_.hull_faces += o.polygons;
+    for (Triangle& t : o.tris) {
+      for (VertexId& id : t) {
+        int32_t& r = remap[id.value];
+        if (r < 0) {
+          r = int32_t(mesh_.positions.size());
+          mesh_.positions.push_back(verts_[id.value].x);
+        }
+        id = VertexId(uint32_t(r));
+      }
+      mesh_.faces.push_back(t);
+    }
+  }
+}
+
+// Visual hulls can have small phantom components: regions inside every cone
+// that hold no object (the silhouettes cannot tell them apart). Components
+// whose volume is a tiny fraction of the largest are dropped and counted.
+void Hull::DropPhantoms() {
+  if (opt_.min_component_volume_ratio <= 0 || mesh_.faces.empty()) return;
+  const size_t nv = mesh_.num_vertices();
+  std::vector<uint32_t> parent(nv);
+  for (uint32_t i = 0; i < nv; ++i) parent[i] = i;
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const Triangle& t : mesh_.faces) {
+    parent[find(t[0].value)] = find(t[1].value);
+    parent[find(t[1].value)] = find(t[2].value);
+  }
+  std::unordered_map<uint32_t, double> volume;
+  for (const Triangle& t : mesh_.faces) {
+    const auto& a = mesh_.positions[t[0].value];
+    const auto& b = mesh_.positions[t[1].value];
+    const auto& c = mesh_.positions[t[2].value];
+    volume[find(t[0].value)] += a.dot(b.cross(c)) / 6.0;
+  }
+  if (volume.size() < 2) return;
+  double largest = 0;
+  for (const auto& [root, v] : volume) largest = std::max(largest, std::abs(v));
+  std::unordered_map<uint32_t, bool> keep;
+  for (const auto& [root, v] : volume) {
+    keep[root] = std::abs(v) >= opt_.min_component_volume_ratio * largest;
+    s_.dropped_components += !keep[root];
+  }
+  if (s_.dropped_components == 0) return;
+  TriangleMesh kept;
+  std::vector<int32_t> remap(nv, -1);
+  for (const Triangle& t : mesh_.faces) {
+    if (!keep[find(t[0].value)]) continue;
+    Triangle u;
+    for (int k = 0; k < 3; ++k) {
+      int32_t& r = remap[t[k].value];
+      if (r < 0) {
+        r = int32_t(kept.positions.size());
+        kept.positions.push_back(mesh_.positions[t[k].value]);
+      }
+      u[k] = VertexId(uint32_t(r));
+    }
+    kept.faces.push_back(u);
+  }
+  mesh_ = std::move(kept);
+}
+
+EpvhResult Hull::Run() {
+  Stopwatch total;
+  Stopwatch w;
+  Prepare();
+  s_.ms_prepare = w.ElapsedMs();
+  if (faces_.size() >= kMaxFaces) {
+    s_.warnings.push_back("too many contour vertices (" + std::to_string(faces_.size()) + "); limit 2^21");
+    faces_.clear();
+  }
+  bool any_used = false;
+  for (const Cam& c : cams_) any_used |= c.used && c.face_begin != c.face_end;
+  if (s_.cameras_used < 2 || !any_used) {
+    s_.warnings.push_back("fewer than two views with silhouettes: the hull is unbounded or empty");
+  } else {
+    w.Reset();
+    ViewingEdges();
+    s_.ms_viewing_edges = w.ElapsedMs();
+    w.Reset();
+    Walks();
+    s_.ms_walks = w.ElapsedMs();
+    w.Reset();
+    Faces();
+    DropPhantoms();
+    s_.ms_faces = w.ElapsedMs();
+  }
+  s_.collinear_tests = collinear_.load();
+  s_.parallel_faces += parallel_.load();
+  s_.hull_vertices = verts_.size();
+  size_t edge_ends = 0;
+  for (const Vertex& v : verts_) {
+    for (int q = 0; q < 3; ++q) edge_ends += v.nbr[q] >= 0;
+    const uint32_t c0 = faces_[v.gens[0]].cam, c1 = faces_[v.gens[1]].cam, c2 = faces_[v.gens[2]].cam;
+    s_.triple_points += c0 != c1 && c1 != c2 && c0 != c2;
+  }
+  s_.hull_edges = edge_ends / 2;
+  w.Reset();
+  const TopologyReport topo = AnalyzeTopology(mesh_);
+  s_.ms_topology = w.ElapsedMs();
+  s_.closed = topo.closed && !mesh_.faces.empty();
+  s_.manifold = topo.manifold && !mesh_.faces.empty();
+  s_.components = topo.components;
+  s_.output_vertices = mesh_.num_vertices();
+  s_.output_triangles = mesh_.num_faces();
+  if (!mesh_.faces.empty() && !(s_.closed && s_.manifold)) {
+    s_.warnings.push_back("hull mesh is not closed and manifold: " + topo.ToString());
+  }
+  if (s_.empty_views) s_.warnings.push_back(std::to_string(s_.empty_views) + " view(s) with an empty silhouette");
+  s_.ms_total = total.ElapsedMs();
+  return {std::move(mesh_), std::move(s_)};
+}
+
+}  // namespace
+
+Result<EpvhResult> ComputeEpvh(const std::vector<EpvhView>& views, const EpvhOptions& options) {
+  HC_RETURN_IF_ERROR(options.Validate());
+  for (size_t i = 0; i < views.size(); ++i) {
+    Status s = views[i].camera.Validate();
+    if (!s.ok()) return s.WithContext("view " + std::to_string(i));
+  }
+  Hull hull(views, options);
+  EpvhResult r = hull.Run();
+  Log("recon")->debug("epvh: {}", r.summary.ToString());
+  return r;
+}
+
+}  // namespace hullcast::recon

@@ -1,0 +1,13 @@
+# Recon tests. recon_test_support and voxel_carving are test-only helpers (the
+# voxel-carving baseline must not live in recon/), shared with tests/bench/epvh.
+add_library(hullcast_recon_test_support STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/recon_test_support.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/voxel_carving.cc)
+target_link_libraries(hullcast_recon_test_support PUBLIC hullcast_recon hullcast_core opencv_imgcodecs TBB::tbb)
+
+foreach(name)
+  hullcast_add_test(NAME recon_${name}_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc
+                    LIBS hullcast_recon_test_support LABEL unit)
+endforeach()
+hullcast_add_test(NAME recon_epvh_dino_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/epvh_dino_test.cc
+                  LIBS hullcast_recon_test_support LABEL unit)
