@@ -25,12 +25,12 @@ bool FaceRepeatsVertex(const Triangle& t) {
   return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
 }
 
-// Flat union-find with path halving and union by size.
+// Flat union-find with path halving; the larger root index is linked under the
+// smaller (deterministic, and one array instead of two keeps the first call on a
+// new mesh size cheap: it is dominated by page faults on fresh allocations).
 class DisjointSets {
  public:
-  explicit DisjointSets(size_t n) : parent_(n), size_(n, 1) {
-    std::iota(parent_.begin(), parent_.end(), uint32_t{0});
-  }
+  explicit DisjointSets(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), uint32_t{0}); }
   uint32_t Find(uint32_t x) {
     while (parent_[x] != x) {
       parent_[x] = parent_[parent_[x]];
@@ -42,22 +42,38 @@ class DisjointSets {
     a = Find(a);
     b = Find(b);
     if (a == b) return;
-    if (size_[a] < size_[b]) std::swap(a, b);
+    if (a > b) std::swap(a, b);
     parent_[b] = a;
-    size_[a] += size_[b];
   }
   bool IsRoot(uint32_t x) const { return parent_[x] == x; }
 
  private:
   std::vector<uint32_t> parent_;
-  std::vector<uint32_t> size_;
 };
 
 // One half-edge, filed in the bucket of its smaller endpoint.
+// Everything the edge pass needs is packed in the entry, so it never goes back
+// to the face array (random access on large meshes).
 struct HalfEdgeEntry {
-  uint32_t hi;      // larger endpoint
-  uint32_t corner;  // 3 * face + i: the half-edge runs face[i] -> face[(i + 1) % 3]
+  uint32_t hi;    // larger endpoint
+  uint32_t code;  // bit 31: runs lo -> hi; bits 0..30: 3 * face + i, the half-edge face[i] -> face[(i + 1) % 3]
+
+  static constexpr uint32_t kForward = 0x80000000u;
+  bool forward() const { return (code & kForward) != 0; }
+  uint32_t face() const { return (code & ~kForward) / 3; }
+  // Corner (3 * face + slot) of the smaller and of the larger endpoint.
+  uint32_t lo_corner() const {
+    const uint32_t c = code & ~kForward;
+    return forward() ? c : NextCorner(c);
+  }
+  uint32_t hi_corner() const {
+    const uint32_t c = code & ~kForward;
+    return forward() ? NextCorner(c) : c;
+  }
+  static uint32_t NextCorner(uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 };
+
+constexpr size_t kMaxAnalysedFaces = 0x7fffffffu / 3;
 
 }  // namespace
 
@@ -162,20 +178,23 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
   // vertices. Invalid and degenerate faces are counted and otherwise ignored, so a
   // single bad face cannot make the rest of the report meaningless.
   std::vector<uint8_t> face_ok(nf, 0);
-  std::vector<uint8_t> used(nv, 0);        // referenced by any in-range face
-  std::vector<uint8_t> used_good(nv, 0);   // referenced by a face that is analysed
+  constexpr uint8_t kUsed = 1;      // referenced by any in-range face
+  constexpr uint8_t kUsedGood = 2;  // referenced by a face that is analysed
+  std::vector<uint8_t> used(nv, 0);
   std::vector<uint32_t> bucket_start(nv + 1, 0);
   size_t good_faces = 0;
   for (size_t f = 0; f < nf; ++f) {
     const Triangle& t = mesh.faces[f];
-    if (FaceOutOfRange(t, nv)) {
+    // Corners are packed in 31 bits; faces beyond that (over 715 million) are
+    // reported as invalid rather than analysed wrongly.
+    if (FaceOutOfRange(t, nv) || f >= kMaxAnalysedFaces) {
       ++r.invalid_faces;
       for (VertexId v : t) {
-        if (v.value < nv) used[v.value] = 1;
+        if (v.value < nv) used[v.value] |= kUsed;
       }
       continue;
     }
-    for (VertexId v : t) used[v.value] = 1;
+    for (VertexId v : t) used[v.value] |= kUsed;
     if (FaceRepeatsVertex(t)) {
       ++r.degenerate_faces;
       continue;
@@ -183,23 +202,23 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
     face_ok[f] = 1;
     ++good_faces;
     for (int i = 0; i < 3; ++i) {
-      used_good[t[i].value] = 1;
+      used[t[i].value] |= kUsedGood;
       const uint32_t u = t[i].value;
       const uint32_t w = t[(i + 1) % 3].value;
       ++bucket_start[std::min(u, w) + 1];
     }
   }
+  size_t referenced_good = 0;
   for (size_t v = 0; v < nv; ++v) {
     if (!used[v]) ++r.unreferenced_vertices;
+    if (used[v] & kUsedGood) ++referenced_good;
   }
-  const size_t referenced_good =
-      static_cast<size_t>(std::count(used_good.begin(), used_good.end(), uint8_t{1}));
 
   // Counting sort of half-edges by smaller endpoint.
   std::partial_sum(bucket_start.begin(), bucket_start.end(), bucket_start.begin());
   std::vector<HalfEdgeEntry> entries(bucket_start[nv]);
+  std::vector<uint32_t> fill(bucket_start.begin(), bucket_start.end() - 1);  // reused for fans below
   {
-    std::vector<uint32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
     for (size_t f = 0; f < nf; ++f) {
       if (!face_ok[f]) continue;
       const Triangle& t = mesh.faces[f];
@@ -207,7 +226,8 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
         const uint32_t u = t[i].value;
         const uint32_t w = t[(i + 1) % 3].value;
         const uint32_t lo = std::min(u, w);
-        entries[fill[lo]++] = {std::max(u, w), static_cast<uint32_t>(3 * f + i)};
+        const uint32_t code = static_cast<uint32_t>(3 * f + i) | (u < w ? HalfEdgeEntry::kForward : 0u);
+        entries[fill[lo]++] = {std::max(u, w), code};
       }
     }
   }
@@ -217,11 +237,6 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
   // incident to that vertex.
   DisjointSets face_sets(nf);
   DisjointSets corner_sets(3 * nf);
-  const auto corner_of = [&mesh](uint32_t face, uint32_t vertex) -> uint32_t {
-    const Triangle& t = mesh.faces[face];
-    const uint32_t i = t[0].value == vertex ? 0 : (t[1].value == vertex ? 1 : 2);
-    return 3 * face + i;
-  };
   const auto by_hi = [](const HalfEdgeEntry& a, const HalfEdgeEntry& b) { return a.hi < b.hi; };
 
   for (uint32_t lo = 0; lo < nv; ++lo) {
@@ -244,28 +259,23 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
       HalfEdgeEntry* run_end = run + 1;
       while (run_end < end && run_end->hi == run->hi) ++run_end;
       const size_t incident = static_cast<size_t>(run_end - run);
-      const uint32_t hi = run->hi;
       ++r.edges;
       if (incident == 1) {
         ++r.boundary_edges;
       } else if (incident >= 3) {
         ++r.non_manifold_edges;
-      } else {
-        // Two faces: consistently oriented when they traverse the edge in
-        // opposite directions, i.e. exactly one runs lo -> hi.
-        const auto forward = [&mesh, lo](const HalfEdgeEntry& e) {
-          return mesh.faces[e.corner / 3][e.corner % 3].value == lo;
-        };
-        if (forward(run[0]) == forward(run[1])) ++r.inconsistent_edges;
+      } else if (run[0].forward() == run[1].forward()) {
+        // Two faces are consistently oriented when they traverse the edge in
+        // opposite directions.
+        ++r.inconsistent_edges;
       }
-      const uint32_t f0 = run->corner / 3;
-      const uint32_t c0_lo = corner_of(f0, lo);
-      const uint32_t c0_hi = corner_of(f0, hi);
+      const uint32_t f0 = run->face();
+      const uint32_t c0_lo = run->lo_corner();
+      const uint32_t c0_hi = run->hi_corner();
       for (HalfEdgeEntry* e = run + 1; e < run_end; ++e) {
-        const uint32_t f = e->corner / 3;
-        face_sets.Union(f0, f);
-        corner_sets.Union(c0_lo, corner_of(f, lo));
-        corner_sets.Union(c0_hi, corner_of(f, hi));
+        face_sets.Union(f0, e->face());
+        corner_sets.Union(c0_lo, e->lo_corner());
+        corner_sets.Union(c0_hi, e->hi_corner());
       }
       run = run_end;
     }
@@ -273,7 +283,8 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
 
   // Each corner set holds corners of one vertex, so the number of fans of v is
   // the number of root corners that sit on v.
-  std::vector<uint32_t> fans(nv, 0);
+  std::vector<uint32_t>& fans = fill;
+  std::fill(fans.begin(), fans.end(), 0u);
   for (size_t f = 0; f < nf; ++f) {
     if (!face_ok[f]) continue;
     if (face_sets.IsRoot(static_cast<uint32_t>(f))) ++r.components;
