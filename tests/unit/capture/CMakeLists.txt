@@ -1,0 +1,4 @@
+# Unit tests of capture/ (issue 5): background model, silhouettes, demosaicing, JPEG.
+foreach(name background_model_test silhouette_test demosaic_test jpeg_test)
+  hullcast_add_test(NAME ${name} SOURCES ${name}.cc LIBS hullcast_capture LABEL unit)
+endforeach()
