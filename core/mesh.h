@@ -53,9 +53,11 @@ struct TriangleMesh {
   double AverageEdgeLength() const;
 };
 
-// Topology report (acceptance of issue 2): closed = no boundary edges; manifold =
-// every edge has exactly two incident faces with opposite orientation and every
-// vertex's star is a single fan.
+// Topology report (acceptance of issue 2): closed = no boundary edges and at least
+// one face; manifold = no edge with three or more faces, every vertex's star is a
+// single fan, and no degenerate/invalid faces (boundary edges allowed: an open
+// disc is manifold); oriented = every two-face edge is traversed in opposite
+// directions. A watertight reconstruction is closed && manifold && oriented.
 struct TopologyReport {
   size_t vertices = 0;
   size_t faces = 0;
