@@ -18,6 +18,6 @@ foreach(src ${proto_all_sources})
   endif()
 endforeach()
 
-target_link_libraries(hullcast_proto PUBLIC hullcast_core protobuf::libprotobuf)
+target_link_libraries(hullcast_proto PUBLIC hullcast_core protobuf::libprotobuf PRIVATE draco::draco)
 # SYSTEM: warnings from generated headers do not reach our code.
 target_include_directories(hullcast_proto SYSTEM PUBLIC ${proto_gen_root})

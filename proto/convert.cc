@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "proto/draco_codec.h"
+
 namespace hullcast::proto {
 namespace {
 
@@ -156,9 +158,10 @@ Result<TriangleMesh> MeshFromProto(const v1::MeshFrame& frame) {
   HC_RETURN_IF_ERROR(CheckSchemaVersion(frame));
   Status s = ValidateMeshGeometry(frame);
   if (!s.ok()) return s.WithContext("MeshFrame " + std::to_string(frame.frame_id()));
-  if (frame.encoding() != v1::GEOMETRY_ENCODING_RAW) {
-    return FailedPreconditionError("MeshFrame " + std::to_string(frame.frame_id()) +
-                                   ": Draco-encoded geometry, decode it with a Draco decoder");
+  if (frame.encoding() == v1::GEOMETRY_ENCODING_DRACO) {
+    auto mesh = DecodeDraco(frame.draco());
+    if (!mesh.ok()) return mesh.status().WithContext("MeshFrame " + std::to_string(frame.frame_id()));
+    return mesh;
   }
   TriangleMesh mesh;
   const int nv = frame.vertices_size() / 3;

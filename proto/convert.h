@@ -52,9 +52,8 @@ Result<Silhouette> SilhouetteFromProto(const v1::SilhouetteFrame& frame);
 // attributes are not sent (a consumer recomputes normals; segment ids travel
 // in TrackFrame).
 void MeshToProto(const TriangleMesh& mesh, v1::MeshFrame* frame);
-// Decodes RAW geometry after ValidateMeshGeometry. A Draco-encoded frame is
-// FailedPrecondition here: it is decoded where Draco is linked (the client
-// side), this library only carries the payload.
+// Decodes the geometry after ValidateMeshGeometry: RAW arrays, or the Draco
+// payload (proto/draco_codec.h; DataLoss when it does not decode).
 Result<TriangleMesh> MeshFromProto(const v1::MeshFrame& frame);
 
 }  // namespace hullcast::proto

@@ -232,13 +232,13 @@ TEST(MeshConvert, RejectsMalformedGeometry) {
          m.set_schema_version(kSchemaVersion);
          m.set_encoding(v1::GEOMETRY_ENCODING_DRACO);
        }, StatusCode::kInvalidArgument, "without a payload"},
-      {"draco", [](auto& m) {
+      {"draco garbage", [](auto& m) {
          m.clear_vertices();
          m.clear_faces();
          m.clear_colors();
          m.set_encoding(v1::GEOMETRY_ENCODING_DRACO);
          m.set_draco("DRACO...");
-       }, StatusCode::kFailedPrecondition, "Draco decoder"},
+       }, StatusCode::kDataLoss, "Draco decode"},
       {"schema", [](auto& m) { m.set_schema_version(3); }, StatusCode::kInvalidArgument, "schema_version 3"},
   };
   for (const auto& c : cases) {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "proto/convert.h"
+#include "proto/draco_codec.h"
 #include "tests/unit/proto/samples.h"
 
 namespace hullcast::proto {
@@ -50,8 +51,9 @@ void CheckUsable(const v1::ViewSet& m) {
 }
 void CheckUsable(const v1::MeshFrame& m) {
   auto mesh = MeshFromProto(m);
-  if (m.encoding() == v1::GEOMETRY_ENCODING_DRACO) {
-    EXPECT_EQ(mesh.status().code(), StatusCode::kFailedPrecondition);
+  if (m.encoding() == v1::GEOMETRY_ENCODING_DRACO && !mesh.ok()) {
+    // Validation cannot see inside a Draco payload; decoding reports it.
+    EXPECT_EQ(mesh.status().code(), StatusCode::kDataLoss) << mesh.status().ToString();
     return;
   }
   ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
@@ -174,6 +176,11 @@ TEST(ParseFuzz, Calibration) { RunFuzz(SampleCalibration(), 2); }
 TEST(ParseFuzz, SilhouetteFrame) { RunFuzz(SampleSilhouetteFrame(), 3); }
 TEST(ParseFuzz, ViewSet) { RunFuzz(SampleViewSet(), 4); }
 TEST(ParseFuzz, MeshFrame) { RunFuzz(SampleMeshFrame(), 5); }
+TEST(ParseFuzz, DracoMeshFrame) {
+  v1::MeshFrame frame = SampleMeshFrame();
+  ASSERT_TRUE(CompressMeshFrame(&frame).ok());
+  RunFuzz(frame, 11);
+}
 TEST(ParseFuzz, TrackFrame) { RunFuzz(SampleTrackFrame(), 6); }
 TEST(ParseFuzz, Health) { RunFuzz(SampleHealth(), 7); }
 TEST(ParseFuzz, ControlRequest) { RunFuzz(SampleControlRequest(), 8); }
