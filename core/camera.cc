@@ -95,8 +95,11 @@ Eigen::Vector2d Distortion::Remove(const Eigen::Vector2d& distorted) const {
   Eigen::Vector2d u = distorted;
   Eigen::Vector2d residual = Apply(u) - distorted;
   double err = residual.squaredNorm();
+  // Converged once the residual is at rounding level of the coordinates.
+  const double tol = 4e-16 * (1.0 + distorted.norm());
+  const double tol2 = tol * tol;
   constexpr int kMaxIterations = 50;
-  for (int it = 0; it < kMaxIterations && err > 1e-32; ++it) {
+  for (int it = 0; it < kMaxIterations && err > tol2; ++it) {
     const Eigen::Matrix2d j = ApplyJacobian(*this, u);
     const double det = j.determinant();
     Eigen::Vector2d step;
@@ -105,9 +108,10 @@ Eigen::Vector2d Distortion::Remove(const Eigen::Vector2d& distorted) const {
     } else {
       step = residual;  // fixed-point step where the Jacobian degenerates
     }
+    if (!(step.squaredNorm() > tol2 * 1e-4)) break;  // no representable progress left
     double scale = 1.0;
     bool improved = false;
-    for (int halving = 0; halving < 30; ++halving) {
+    for (int halving = 0; halving < 20; ++halving) {
       const Eigen::Vector2d candidate = u - scale * step;
       const Eigen::Vector2d r = Apply(candidate) - distorted;
       const double e = r.squaredNorm();
