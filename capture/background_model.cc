@@ -68,6 +68,11 @@ Status BackgroundOptions::Validate() const {
 
 Result<BackgroundModel> BackgroundModel::Learn(const std::vector<ImageView>& frames,
                                                const BackgroundOptions& options) {
+  return Learn(frames, {}, options);
+}
+
+Result<BackgroundModel> BackgroundModel::Learn(const std::vector<ImageView>& frames, const std::vector<cv::Mat>& exclude,
+                                               const BackgroundOptions& options) {
   HC_RETURN_IF_ERROR(options.Validate());
   if (frames.size() < 2) return InvalidArgumentError("background learning needs at least 2 frames, got " +
                                                      std::to_string(frames.size()));
@@ -87,10 +92,18 @@ Result<BackgroundModel> BackgroundModel::Learn(const std::vector<ImageView>& fra
     if (f.stride < static_cast<size_t>(f.width) * f.channels)
       return InvalidArgumentError("background learning: frame " + std::to_string(i) + " has a stride below its row size");
   }
+  if (!exclude.empty()) {
+    if (exclude.size() != frames.size())
+      return InvalidArgumentError("background learning: " + std::to_string(exclude.size()) + " exclusion masks for " +
+                                  std::to_string(frames.size()) + " frames");
+    for (size_t i = 0; i < exclude.size(); ++i)
+      if (exclude[i].type() != CV_8UC1 || exclude[i].cols != f0.width || exclude[i].rows != f0.height)
+        return InvalidArgumentError("background learning: exclusion mask " + std::to_string(i) +
+                                    " is not CV_8UC1 of the frames' size");
+  }
   Stopwatch watch;
   const int w = f0.width, h = f0.height, c = f0.channels;
   const size_t n = static_cast<size_t>(w) * h;
-  const double k = static_cast<double>(frames.size());
 
   BackgroundModel m;
   m.width_ = w;
@@ -107,27 +120,48 @@ Result<BackgroundModel> BackgroundModel::Learn(const std::vector<ImageView>& fra
   //   var(α) = Eᵀ Σ E / |E|⁴,   E[CD²] = tr Σ − Eᵀ Σ E / |E|².
   const int np = c == 3 ? 9 : 2;
   std::vector<uint32_t> acc(n * np, 0);
-  for (const ImageView& f : frames) {
-    for (int y = 0; y < h; ++y) {
-      const uint8_t* src = f.row(y);
-      uint32_t* a = acc.data() + static_cast<size_t>(y) * w * np;
-      if (c == 3) {
-        for (int x = 0; x < w; ++x, a += 9, src += 3) {
-          const uint32_t r = src[0], g = src[1], b = src[2];
-          a[0] += r; a[1] += g; a[2] += b;
-          a[3] += r * r; a[4] += g * g; a[5] += b * b;
-          a[6] += r * g; a[7] += r * b; a[8] += g * b;
-        }
-      } else {
-        for (int x = 0; x < w; ++x, a += 2) {
-          const uint32_t v = src[x];
-          a[0] += v; a[1] += v * v;
+  std::vector<uint32_t> count(n, static_cast<uint32_t>(frames.size()));
+  auto accumulate = [&](const ImageView& f, int y, int x) {
+    const uint8_t* src = f.row(y) + static_cast<size_t>(x) * c;
+    uint32_t* a = acc.data() + (static_cast<size_t>(y) * w + x) * np;
+    if (c == 3) {
+      const uint32_t r = src[0], g = src[1], b = src[2];
+      a[0] += r; a[1] += g; a[2] += b;
+      a[3] += r * r; a[4] += g * g; a[5] += b * b;
+      a[6] += r * g; a[7] += r * b; a[8] += g * b;
+    } else {
+      const uint32_t v = src[0];
+      a[0] += v; a[1] += v * v;
+    }
+  };
+  if (exclude.empty()) {
+    for (const ImageView& f : frames)
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) accumulate(f, y, x);
+  } else {
+    std::fill(count.begin(), count.end(), 0);
+    for (size_t i = 0; i < frames.size(); ++i)
+      for (int y = 0; y < h; ++y) {
+        const uint8_t* ex = exclude[i].ptr<uint8_t>(y);
+        for (int x = 0; x < w; ++x) {
+          if (ex[x]) continue;
+          accumulate(frames[i], y, x);
+          ++count[static_cast<size_t>(y) * w + x];
         }
       }
-    }
+    // Pixels (almost) never free: learn them from every frame rather than not at all.
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t i = static_cast<size_t>(y) * w + x;
+        if (count[i] >= 2) continue;
+        std::fill(acc.begin() + i * np, acc.begin() + (i + 1) * np, 0);
+        for (const ImageView& f : frames) accumulate(f, y, x);
+        count[i] = static_cast<uint32_t>(frames.size());
+      }
   }
   for (size_t i = 0; i < n; ++i) {
     const uint32_t* a = acc.data() + i * np;
+    const double k = static_cast<double>(count[i]);
     if (c == 3) {
       const double e[3] = {a[0] / k, a[1] / k, a[2] / k};
       double s[3][3];

@@ -117,6 +117,12 @@ class BackgroundModel {
   // Learns from frames of the empty stage (all the same size and channel count, RGB8
   // or Mono8). At least 2 frames for the statistics.
   static Result<BackgroundModel> Learn(const std::vector<ImageView>& frames, const BackgroundOptions& options);
+  // Same, but pixels where exclude[i] is nonzero (CV_8UC1, one mask per frame) are
+  // not learnt from frame i: learning while someone is on the stage, or from
+  // simulated frames with known masks. A pixel excluded in all but one frame is
+  // learnt from all frames.
+  static Result<BackgroundModel> Learn(const std::vector<ImageView>& frames, const std::vector<cv::Mat>& exclude,
+                                       const BackgroundOptions& options);
 
   bool empty() const { return width_ == 0; }
   int width() const { return width_; }

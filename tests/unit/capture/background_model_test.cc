@@ -153,6 +153,40 @@ TEST(BackgroundModelTest, AdaptsToSlowLightingDriftOutsideTheSilhouette) {
   EXPECT_EQ(adaptive.summary().updates, 151);
 }
 
+TEST(BackgroundModelTest, LearnsAroundExcludedForeground) {
+  // Learning frames with the actor walking; its (grown) true mask is excluded.
+  SceneParams p;
+  p.shadow = 1.0;
+  std::vector<cv::Mat> frames, exclude;
+  std::vector<ImageView> views;
+  for (int i = 0; i < 12; ++i) {
+    p.seed = 400 + i;
+    p.position = 0.15 + 0.7 * i / 11.0;
+    cv::Mat rgb, truth, grown;
+    RenderScene(p, &rgb, &truth);
+    cv::dilate(truth, grown, cv::getStructuringElement(cv::MORPH_RECT, {7, 7}));
+    frames.push_back(rgb);
+    exclude.push_back(grown);
+  }
+  for (const auto& f : frames) views.push_back(View(f));
+  auto model = BackgroundModel::Learn(views, exclude, {});
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  p.position = 0.5;
+  p.shadow = 0.5;
+  p.seed = 999;
+  cv::Mat rgb, truth;
+  RenderScene(p, &rgb, &truth);
+  EXPECT_GE(IoU(CleanMask(*model, rgb), truth), 0.97);
+  // Without the exclusion the actor is part of the "background".
+  auto naive = BackgroundModel::Learn(views, {});
+  ASSERT_TRUE(naive.ok());
+  EXPECT_LT(IoU(CleanMask(*naive, rgb), truth), IoU(CleanMask(*model, rgb), truth));
+  // Mask count or size mismatches are errors.
+  EXPECT_FALSE(BackgroundModel::Learn(views, std::vector<cv::Mat>(exclude.begin(), exclude.end() - 1), {}).ok());
+  exclude[3] = cv::Mat::zeros(10, 10, CV_8UC1);
+  EXPECT_FALSE(BackgroundModel::Learn(views, exclude, {}).ok());
+}
+
 TEST(BackgroundModelTest, SaveLoadRoundTrip) {
   SceneParams p;
   const BackgroundModel model = LearnEmpty(p, {}, 8);
