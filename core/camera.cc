@@ -108,7 +108,14 @@ Eigen::Vector2d Distortion::Remove(const Eigen::Vector2d& distorted) const {
     } else {
       step = residual;  // fixed-point step where the Jacobian degenerates
     }
-    if (!(step.squaredNorm() > tol2 * 1e-4)) break;  // no representable progress left
+    // Newton converges quadratically: a step at rounding level means u is as
+    // good as double precision allows (trying to shorten it would only burn
+    // backtracking iterations on rounding noise).
+    if (step.norm() <= 1e-15 * (1.0 + u.norm())) {
+      const Eigen::Vector2d candidate = u - step;
+      if ((Apply(candidate) - distorted).squaredNorm() <= err) u = candidate;
+      break;
+    }
     double scale = 1.0;
     bool improved = false;
     for (int halving = 0; halving < 20; ++halving) {
