@@ -441,6 +441,9 @@ TEST_F(CalibrationIoTest, BrokenOpenCvYamlNamesFileKeyAndProblem) {
   ExpectError(ReadCalibration(empty), {"empty.yaml: empty file"});
   const std::string binary = Write("binary.yaml", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16));
   ExpectError(ReadCalibration(binary), {"binary.yaml: "});
+  const auto missing = ReadOpenCvYaml(Path("missing.yaml"));
+  ExpectError(missing, {"missing.yaml: no such file"});
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
 
   // Every prefix of a real file: an error naming the file, never an exception.
   std::mt19937 rng(6);
@@ -496,6 +499,10 @@ TEST_F(CalibrationIoTest, BrokenStudioFilesNameFileKeyAndProblem) {
   check("scalar.yaml", "cameras\n", "expected a map with key 'cameras'");
   check("malformed.yaml", "cameras:\n  - id: [a\n  - id: b\n", "line ");
   check("empty.yaml", "", "empty file");
+  check("binary.yaml", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16), "");
+  const auto missing = ReadStudioCalibration(Path("missing.yaml"));
+  ExpectError(missing, {"missing.yaml: no such file"});
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
 
   // Every prefix of a real file: an error naming the file, or (at a camera
   // boundary) fewer cameras, never an exception.
