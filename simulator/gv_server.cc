@@ -35,6 +35,9 @@ constexpr size_t kSerialMax = 16;  // ARV_GVBS_SERIAL_NUMBER_SIZE, terminator in
 
 std::shared_ptr<spdlog::logger> L() { return Log("sim"); }
 
+// GVSP 16-bit block ids skip 0 (reserved), as the fake camera does: 65535 → 1.
+uint64_t NextGvspId(uint64_t id) { return id >= 65535 ? 1 : id + 1; }
+
 guint32 ReadReg(ArvFakeCamera* fake, guint32 address) {
   guint32 v = 0;
   arv_fake_camera_read_register(fake, address, &v);
@@ -145,6 +148,10 @@ struct DeviceContext {
   ArvFakeCamera* fake = nullptr;
   int generation = 0;
   bool dropping = false;        // gvsp-lost-ratio currently 1
+  // Link outage: the device did not reboot, so its GVSP block ids go on where they
+  // were (a receiver drops frames whose id goes backwards as late packets).
+  bool continue_ids = false;
+  uint64_t next_id = 0;
   ArvBuffer* buffer = nullptr;  // the streaming thread's image buffer, while alive
   size_t capacity = 0;          // its allocated size (payload at stream start)
 };
@@ -190,6 +197,10 @@ class CameraServer {
     ctx->gv = gv;
     ctx->fake = arv_gv_fake_camera_get_fake_camera(gv);
     ctx->generation = generation_;
+    if (restore != nullptr && last_frame_id_.load() != 0) {
+      ctx->continue_ids = true;
+      ctx->next_id = NextGvspId(last_frame_id_.load());
+    }
     // Callback first: with restored registers the device may stream at once.
     arv_fake_camera_set_fill_pattern(ctx->fake, &FillThunk, ctx.get());
     arv_fake_camera_set_trigger_frequency(ctx->fake, shared_.options->trigger_poll_hz);
@@ -290,7 +301,12 @@ class CameraServer {
     e.camera = index_;
     e.generation = ctx->generation;
     e.wall_ns = WallNanos();
+    if (ctx->continue_ids) {
+      arv_buffer_set_frame_id(buffer, ctx->next_id);  // the leader is built after we return
+      ctx->next_id = NextGvspId(ctx->next_id);
+    }
     e.frame_id = arv_buffer_get_frame_id(buffer);
+    last_frame_id_.store(e.frame_id);
     e.width = arv_buffer_get_image_width(buffer);
     e.height = arv_buffer_get_image_height(buffer);
     e.pixel_format = static_cast<uint32_t>(format);
@@ -373,6 +389,7 @@ class CameraServer {
   std::unique_ptr<DeviceContext> ctx_;
   int generation_ = 0;
   std::vector<uint8_t> snapshot_;  // registers kept over a link outage
+  std::atomic<uint64_t> last_frame_id_{0};
 
   std::mutex line0_mu_;
   int64_t pending_pulse_ = -1;
