@@ -408,15 +408,19 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   const MedialGraph graph = BuildMedialGraph(vgraph, interior, surface_index, edge, options.medial);
   summary.medial_nodes = graph.num_nodes();
   summary.medial_edges = graph.targets.size() / 2;
-  // ρ (§2.5.2): the eccentricity of a node is the mean over its vertices.
-  const std::vector<double> ecc = GeodesicEccentricity(vgraph, options.eccentricity_samples);
-  std::vector<double> rho(graph.num_nodes(), 0.0);
-  std::vector<uint32_t> members(graph.num_nodes(), 0);
-  for (size_t v = 0; v < mesh.num_vertices(); ++v) {
-    rho[graph.node_of_vertex[v]] += ecc[v];
-    ++members[graph.node_of_vertex[v]];
+  // ρ (§2.5.2): geodesic eccentricity on the medial graph, the coarse graph
+  // the thesis approximates it on; each node weighs as many vertices as
+  // mapped into it, so the mean stays a mean over the surface.
+  std::vector<double> rho;
+  {
+    VertexGraph coarse;
+    coarse.offsets = graph.offsets;
+    coarse.targets = graph.targets;
+    coarse.lengths = graph.lengths;
+    std::vector<double> weight(graph.num_nodes(), 0.0);
+    for (size_t v = 0; v < mesh.num_vertices(); ++v) weight[graph.node_of_vertex[v]] += 1.0;
+    rho = GeodesicEccentricity(coarse, options.eccentricity_samples, &weight);
   }
-  for (size_t i = 0; i < rho.size(); ++i) rho[i] /= std::max<uint32_t>(1, members[i]);
   summary.ms_graph = watch.ElapsedMs();
 
   // 4. Visible volumes and their decomposition (§2.4.2–2.4.3).

@@ -50,7 +50,7 @@ struct SegmentationOptions {
   // Recursion levels of the decomposition (§2.4.3; deeper cases are "extremely rare").
   int max_depth = 3;
   // Ring vertices per tip tried as bridge end points in the compatibility test.
-  int bridge_ring_samples = 5;
+  int bridge_ring_samples = 4;
   // A new segment that shares this share of its medial nodes with an earlier
   // segment repeats it and is dropped (the recursion re-finds limbs already found).
   double duplicate_overlap = 0.75;

@@ -76,7 +76,6 @@ MedialGraph BuildMedialGraph(const VertexGraph& vertex_graph,
     surface_index.Nearest(g.nodes[i], &d2);
     g.radius[i] = std::sqrt(d2);
     surface_index.Radius(g.nodes[i], options.ring_scale * g.radius[i] + margin, g.rings[i]);
-    std::sort(g.rings[i].begin(), g.rings[i].end());
   }
 
   // 3. Edges: k nearest nodes plus the nodes of mesh-adjacent vertices.

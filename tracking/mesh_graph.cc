@@ -8,29 +8,44 @@
 namespace hullcast::tracking {
 
 VertexGraph BuildVertexGraph(const TriangleMesh& mesh) {
+  // Rows are filled with every face's two neighbours of each corner, then
+  // sorted and de-duplicated row by row: rows are short, so this is much
+  // cheaper than sorting one global edge list.
   const size_t n = mesh.num_vertices();
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
-  edges.reserve(mesh.num_faces() * 6);
+  auto valid = [n](const Triangle& t) {
+    return t[0].value < n && t[1].value < n && t[2].value < n && t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+  };
+  std::vector<uint32_t> start(n + 1, 0);
   for (const Triangle& t : mesh.faces) {
-    if (t[0].value >= n || t[1].value >= n || t[2].value >= n) continue;
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+    if (!valid(t)) continue;
+    for (int i = 0; i < 3; ++i) start[t[i].value + 1] += 2;
+  }
+  for (size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<uint32_t> raw(start[n]);
+  std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+  for (const Triangle& t : mesh.faces) {
+    if (!valid(t)) continue;
     for (int i = 0; i < 3; ++i) {
-      const uint32_t a = t[i].value, b = t[(i + 1) % 3].value;
-      edges.emplace_back(a, b);
-      edges.emplace_back(b, a);
+      const uint32_t v = t[i].value;
+      raw[fill[v]++] = t[(i + 1) % 3].value;
+      raw[fill[v]++] = t[(i + 2) % 3].value;
     }
   }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   VertexGraph g;
   g.offsets.assign(n + 1, 0);
-  for (const auto& e : edges) ++g.offsets[e.first + 1];
-  for (size_t i = 0; i < n; ++i) g.offsets[i + 1] += g.offsets[i];
-  g.targets.resize(edges.size());
-  g.lengths.resize(edges.size());
-  for (size_t i = 0; i < edges.size(); ++i) {  // edges are sorted by source: rows fill in order
-    g.targets[i] = edges[i].second;
-    g.lengths[i] = (mesh.positions[edges[i].first] - mesh.positions[edges[i].second]).norm();
+  g.targets.reserve(raw.size() / 2 + n);
+  for (size_t v = 0; v < n; ++v) {
+    auto b = raw.begin() + start[v], e = raw.begin() + start[v + 1];
+    std::sort(b, e);
+    e = std::unique(b, e);
+    for (auto it = b; it != e; ++it) g.targets.push_back(*it);
+    g.offsets[v + 1] = static_cast<uint32_t>(g.targets.size());
+  }
+  g.lengths.resize(g.targets.size());
+  for (size_t v = 0; v < n; ++v) {
+    for (uint32_t e = g.offsets[v]; e < g.offsets[v + 1]; ++e) {
+      g.lengths[e] = (mesh.positions[v] - mesh.positions[g.targets[e]]).norm();
+    }
   }
   return g;
 }

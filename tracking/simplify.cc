@@ -35,6 +35,7 @@ class Collapser {
     parent_.resize(n);
     for (uint32_t i = 0; i < n; ++i) parent_[i] = i;
     referenced_.assign(n, 0);
+    mark_.assign(n, 0);
     for (const Triangle& t : input.faces) {
       if (t[0].value >= n || t[1].value >= n || t[2].value >= n) continue;
       if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
@@ -62,10 +63,14 @@ class Collapser {
         }
       }
     }
+    // One O(n) heapify of the initial edges instead of n pushes.
+    std::make_heap(heap_.begin(), heap_.end(), std::greater<Entry>());
+    heap_ready_ = true;
     size_t collapses = 0;
     while (!heap_.empty()) {
-      const Entry e = heap_.top();
-      heap_.pop();
+      std::pop_heap(heap_.begin(), heap_.end(), std::greater<Entry>());
+      const Entry e = heap_.back();
+      heap_.pop_back();
       if (!alive_v_[e.a] || !alive_v_[e.b] || stamp_[e.a] != e.sa || stamp_[e.b] != e.sb) continue;
       if (TryCollapse(e.a, e.b)) ++collapses;
     }
@@ -96,16 +101,22 @@ class Collapser {
   }
 
  private:
+  // 16 bytes: the heap is the hot loop of the simplification. Stamps count
+  // the moves of a vertex; 16 bits are plenty (a vertex moves a few times).
   struct Entry {
-    double length;
-    uint32_t a, b, sa, sb;
+    float length;
+    uint32_t a, b;
+    uint16_t sa, sb;
     bool operator>(const Entry& o) const { return length > o.length; }
   };
 
   void Push(uint32_t a, uint32_t b, double target) {
     if (locked_[a] || locked_[b]) return;
     const double len = (pos_[a] - pos_[b]).norm();
-    if (len < target) heap_.push({len, a, b, stamp_[a], stamp_[b]});
+    if (len < target) {
+      heap_.push_back({static_cast<float>(len), a, b, stamp_[a], stamp_[b]});
+      if (heap_ready_) std::push_heap(heap_.begin(), heap_.end(), std::greater<Entry>());
+    }
   }
 
   // A vertex is locked when one of its edges does not have exactly two
@@ -146,15 +157,26 @@ class Collapser {
     }
   }
 
-  void Neighbours(uint32_t v, std::vector<uint32_t>& out) const {
+  // Distinct neighbours of v (unordered), de-duplicated with generation marks
+  // instead of a sort: this runs several times per collapse.
+  void Neighbours(uint32_t v, std::vector<uint32_t>& out) {
     out.clear();
+    const uint32_t g = NextMark();
     for (uint32_t f : vfaces_[v]) {
       for (uint32_t w : faces_[f]) {
-        if (w != v) out.push_back(w);
+        if (w != v && mark_[w] != g) {
+          mark_[w] = g;
+          out.push_back(w);
+        }
       }
     }
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
+  }
+  uint32_t NextMark() {
+    if (++mark_gen_ == 0) {
+      std::fill(mark_.begin(), mark_.end(), 0);
+      mark_gen_ = 1;
+    }
+    return mark_gen_;
   }
 
   static Eigen::Vector3d FaceNormal(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
@@ -183,13 +205,16 @@ class Collapser {
     const uint32_t c = opposite(shared[0]), d = opposite(shared[1]);
     if (c == d || c == UINT32_MAX || d == UINT32_MAX) return false;
 
-    Neighbours(a, na_);
     Neighbours(b, nb_);
+    Neighbours(a, na_);  // leaves N(a) marked with the current generation
     // Link condition (Dey et al. 1999): the common neighbours of a and b are
     // exactly c and d, otherwise the collapse pinches the surface.
-    common_.clear();
-    std::set_intersection(na_.begin(), na_.end(), nb_.begin(), nb_.end(), std::back_inserter(common_));
-    if (common_.size() != 2) return false;
+    {
+      const uint32_t g = mark_gen_;
+      size_t common = 0;
+      for (uint32_t w : nb_) common += mark_[w] == g ? 1 : 0;
+      if (common != 2) return false;
+    }
     // No vertex may fall below valence 3 (that would create a degenerate fan).
     if (na_.size() + nb_.size() < 7) return false;
     Neighbours(c, nc_);
@@ -240,15 +265,12 @@ class Collapser {
     alive_v_[b] = 0;
     parent_[b] = a;
     pos_[a] = p;
+    // Only a moved: the queued edges of every other vertex keep their lengths
+    // (a failed collapse re-checks its topology when popped, so c and d need
+    // no new entries).
     ++stamp_[a];
-    ++stamp_[c];  // c and d lost an edge; their queued entries stay valid but cheap to recheck
-    ++stamp_[d];
     Neighbours(a, na_);
-    for (uint32_t w : na_) Push(std::min(a, w), std::max(a, w), options_.target_edge_length);
-    Neighbours(c, nc_);
-    for (uint32_t w : nc_) Push(std::min(c, w), std::max(c, w), options_.target_edge_length);
-    Neighbours(d, nc_);
-    for (uint32_t w : nc_) Push(std::min(d, w), std::max(d, w), options_.target_edge_length);
+    for (uint32_t w : na_) Push(a, w, options_.target_edge_length);
     return true;
   }
 
@@ -258,9 +280,13 @@ class Collapser {
   std::vector<uint8_t> alive_f_;
   std::vector<std::vector<uint32_t>> vfaces_;
   std::vector<uint8_t> alive_v_, locked_, referenced_;
-  std::vector<uint32_t> stamp_, parent_;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap_;
-  std::vector<uint32_t> na_, nb_, nc_, common_;
+  std::vector<uint16_t> stamp_;
+  std::vector<uint32_t> parent_;
+  std::vector<Entry> heap_;
+  bool heap_ready_ = false;
+  std::vector<uint32_t> na_, nb_, nc_;
+  std::vector<uint32_t> mark_;
+  uint32_t mark_gen_ = 0;
 };
 
 }  // namespace
