@@ -4,8 +4,6 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
-#include <queue>
-#include <unordered_map>
 
 namespace hullcast::tracking {
 
@@ -31,7 +29,6 @@ class Collapser {
     pos_ = input.positions;
     vfaces_.resize(n);
     alive_v_.assign(n, 1);
-    stamp_.assign(n, 0);
     parent_.resize(n);
     for (uint32_t i = 0; i < n; ++i) parent_[i] = i;
     referenced_.assign(n, 0);
@@ -52,27 +49,38 @@ class Collapser {
 
   size_t locked() const { return static_cast<size_t>(std::count(locked_.begin(), locked_.end(), 1)); }
 
+  // Shortest edges first, in sorted passes rather than with a priority queue:
+  // each pass sorts the edges shorter than the target once and collapses them
+  // in that order (an edge changed by an earlier collapse is re-measured when
+  // its turn comes, and new short edges wait for the next pass). This keeps
+  // the shortest-first order nearly exact at a fraction of the cost of a heap,
+  // which was the hot loop of the whole segmentation.
   size_t Run() {
     const double target = options_.target_edge_length;
-    for (uint32_t v = 0; v < pos_.size(); ++v) {
-      for (uint32_t f : vfaces_[v]) {
+    size_t collapses = 0;
+    std::vector<Entry> entries;
+    for (int pass = 0; pass < 8; ++pass) {
+      entries.clear();
+      for (uint32_t f = 0; f < faces_.size(); ++f) {
+        if (!alive_f_[f]) continue;
         for (int k = 0; k < 3; ++k) {
           const uint32_t a = faces_[f][k], b = faces_[f][(k + 1) % 3];
-          if (a == v && a < b) Push(a, b, target);
-          if (b == v && b < a) Push(b, a, target);
+          // Each interior edge is seen from both of its faces; keep one.
+          if (a > b || locked_[a] || locked_[b]) continue;
+          const double len = (pos_[a] - pos_[b]).norm();
+          if (len < target) entries.push_back({static_cast<float>(len), a, b});
         }
       }
-    }
-    // One O(n) heapify of the initial edges instead of n pushes.
-    std::make_heap(heap_.begin(), heap_.end(), std::greater<Entry>());
-    heap_ready_ = true;
-    size_t collapses = 0;
-    while (!heap_.empty()) {
-      std::pop_heap(heap_.begin(), heap_.end(), std::greater<Entry>());
-      const Entry e = heap_.back();
-      heap_.pop_back();
-      if (!alive_v_[e.a] || !alive_v_[e.b] || stamp_[e.a] != e.sa || stamp_[e.b] != e.sb) continue;
-      if (TryCollapse(e.a, e.b)) ++collapses;
+      std::sort(entries.begin(), entries.end(),
+                [](const Entry& x, const Entry& y) { return x.length < y.length; });
+      size_t done = 0;
+      for (const Entry& e : entries) {
+        if (!alive_v_[e.a] || !alive_v_[e.b]) continue;
+        if ((pos_[e.a] - pos_[e.b]).norm() >= target) continue;
+        if (TryCollapse(e.a, e.b)) ++done;
+      }
+      collapses += done;
+      if (done == 0) break;
     }
     return collapses;
   }
@@ -101,29 +109,23 @@ class Collapser {
   }
 
  private:
-  // 16 bytes: the heap is the hot loop of the simplification. Stamps count
-  // the moves of a vertex; 16 bits are plenty (a vertex moves a few times).
   struct Entry {
     float length;
     uint32_t a, b;
-    uint16_t sa, sb;
-    bool operator>(const Entry& o) const { return length > o.length; }
   };
-
-  void Push(uint32_t a, uint32_t b, double target) {
-    if (locked_[a] || locked_[b]) return;
-    const double len = (pos_[a] - pos_[b]).norm();
-    if (len < target) {
-      heap_.push_back({static_cast<float>(len), a, b, stamp_[a], stamp_[b]});
-      if (heap_ready_) std::push_heap(heap_.begin(), heap_.end(), std::greater<Entry>());
-    }
-  }
 
   // A vertex is locked when one of its edges does not have exactly two
   // oppositely oriented faces, or its faces do not form a single closed fan.
   void LockIrregularVertices() {
     locked_.assign(pos_.size(), 0);
-    std::unordered_map<uint32_t, uint32_t> next_face;  // first neighbour after v → face
+    // (first neighbour after v, face) per face of v: a short list, searched linearly.
+    std::vector<std::pair<uint32_t, uint32_t>> next_face;
+    auto find = [&](uint32_t x) -> int64_t {
+      for (const auto& [key, f] : next_face) {
+        if (key == x) return f;
+      }
+      return -1;
+    };
     for (uint32_t v = 0; v < pos_.size(); ++v) {
       const auto& fs = vfaces_[v];
       if (fs.empty()) continue;
@@ -133,7 +135,8 @@ class Collapser {
         const Face& t = faces_[f];
         const int k = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
         const uint32_t x = t[(k + 1) % 3];
-        if (!next_face.emplace(x, f).second) ok = false;  // edge v→x used twice: non-manifold or flipped
+        if (find(x) >= 0) ok = false;  // edge v→x used twice: non-manifold or flipped
+        next_face.emplace_back(x, f);
       }
       if (ok) {
         // Walk the fan: face (v, x, y) is followed by the face starting (v, y, ·).
@@ -142,13 +145,12 @@ class Collapser {
         do {
           const Face& t = faces_[f];
           const int k = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
-          const uint32_t y = t[(k + 2) % 3];
-          const auto it = next_face.find(y);
-          if (it == next_face.end()) {
-            ok = false;  // boundary edge v–y
+          const int64_t next = find(t[(k + 2) % 3]);
+          if (next < 0) {
+            ok = false;  // boundary edge
             break;
           }
-          f = it->second;
+          f = static_cast<uint32_t>(next);
           ++steps;
         } while (f != fs[0] && steps <= fs.size());
         if (steps != fs.size()) ok = false;
@@ -265,12 +267,6 @@ class Collapser {
     alive_v_[b] = 0;
     parent_[b] = a;
     pos_[a] = p;
-    // Only a moved: the queued edges of every other vertex keep their lengths
-    // (a failed collapse re-checks its topology when popped, so c and d need
-    // no new entries).
-    ++stamp_[a];
-    Neighbours(a, na_);
-    for (uint32_t w : na_) Push(a, w, options_.target_edge_length);
     return true;
   }
 
@@ -280,10 +276,7 @@ class Collapser {
   std::vector<uint8_t> alive_f_;
   std::vector<std::vector<uint32_t>> vfaces_;
   std::vector<uint8_t> alive_v_, locked_, referenced_;
-  std::vector<uint16_t> stamp_;
   std::vector<uint32_t> parent_;
-  std::vector<Entry> heap_;
-  bool heap_ready_ = false;
   std::vector<uint32_t> na_, nb_, nc_;
   std::vector<uint32_t> mark_;
   uint32_t mark_gen_ = 0;

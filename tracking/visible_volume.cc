@@ -95,6 +95,13 @@ VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh&
   vv.distance[viewpoint] = 0.0;
   queue.emplace(0.0, viewpoint);
   std::vector<uint32_t> surface;
+  thread_local std::vector<uint32_t> mark;
+  thread_local uint32_t gen = 0;
+  if (mark.size() < mesh.num_vertices()) mark.assign(mesh.num_vertices(), 0);
+  if (++gen == 0) {
+    std::fill(mark.begin(), mark.end(), 0);
+    gen = 1;
+  }
   while (!queue.empty()) {
     const auto [d, x] = queue.top();
     queue.pop();
@@ -111,7 +118,13 @@ VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh&
       }
     }
     vv.nodes.push_back(x);
-    surface.insert(surface.end(), graph.rings[x].begin(), graph.rings[x].end());
+    // Rings overlap heavily: de-duplicate with marks rather than a sort.
+    for (uint32_t v : graph.rings[x]) {
+      if (mark[v] != gen) {
+        mark[v] = gen;
+        surface.push_back(v);
+      }
+    }
     for (uint32_t e = graph.offsets[x]; e < graph.offsets[x + 1]; ++e) {
       const uint32_t y = graph.targets[e];
       if (settled[y] || (allowed && !(*allowed)[y])) continue;
@@ -130,8 +143,6 @@ VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh&
   for (uint32_t x : vv.nodes) {
     if (has_occluded_child[x]) vv.occluding_tips.push_back(x);
   }
-  std::sort(surface.begin(), surface.end());
-  surface.erase(std::unique(surface.begin(), surface.end()), surface.end());
   vv.surface = std::move(surface);
   vv.extent = ApproximateDiameter(mesh.positions, vv.surface);
   return vv;

@@ -59,7 +59,7 @@ struct VisibleVolume {
   std::vector<uint32_t> occluding_tips;  // members whose child in the tree was occluded
   size_t occluded = 0;                   // nodes tested and found occluded
   std::vector<double> distance;          // per graph node: medial-tree distance (+inf outside)
-  std::vector<uint32_t> surface;         // union of the members' rings, sorted
+  std::vector<uint32_t> surface;         // union of the members' rings (each vertex once, unordered)
   double extent = 0.0;                   // approximate diameter of `surface`
 };
 

@@ -99,6 +99,12 @@ int main() {
   SegmentationResult result;
   (void)SegmentConvex(mesh, options);  // warm-up (Embree device start)
   const auto ours = MedianMs(15, [&] { result = SegmentConvex(mesh, options).value(); });
+  // The first step alone, to see its share of the figure.
+  SimplifyOptions simplify_only;
+  simplify_only.target_edge_length = std::sqrt(2.0 * mesh.SurfaceArea() / (std::sqrt(3.0) * options.target_vertices));
+  const auto simp = MedianMs(15, [&] { (void)SimplifyToEdgeLength(mesh, simplify_only); });
+  std::printf("of which simplification %zu -> ~%zu vertices: %.2f ms wall %.2f ms cpu\n", mesh.num_vertices(),
+              result.summary.simplified_vertices, simp.first, simp.second);
   std::vector<int32_t> baseline;
   const auto base = MedianMs(15, [&] { baseline = RegionGrowNormals(mesh); });
   int32_t base_regions = 0;
