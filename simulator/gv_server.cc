@@ -479,6 +479,12 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
     }
   }
   HC_ASSIGN_OR_RETURN(o.faults, FaultOptions::FromYaml(config.sim, config.source));
+  // The served config keeps everything else of the file the room came from.
+  if (std::ifstream in(config.source); in) {
+    std::ostringstream text;
+    text << in.rdbuf();
+    o.base_config_yaml = text.str();
+  }
   Status s = o.Validate();
   if (!s.ok()) return s.WithContext(config.source);
   return o;
@@ -674,6 +680,16 @@ Result<std::unique_ptr<GvServer>> GvServer::Start(const GvFrameSource& source, c
     }
     addresses.push_back(spec.address);
     impl->specs.push_back(spec);
+  }
+  {
+    std::set<std::string> seen_addr, seen_serial;
+    for (const auto& spec : impl->specs) {
+      if (!seen_addr.insert(spec.address).second) {
+        return InvalidArgumentError("serve: two cameras at " + spec.address +
+                                    " (the config's cameras[] and the generated ones overlap; set sim.serve.first_address)");
+      }
+      if (!seen_serial.insert(spec.serial).second) return InvalidArgumentError("serve: serial " + spec.serial + " used twice");
+    }
   }
   HC_RETURN_IF_ERROR(CheckInterfaceAddresses(addresses));
   for (int i = 0; i < n; ++i) {

@@ -3,6 +3,9 @@
 // served cameras themselves are tested in tests/integration/sim_gv.
 #include "simulator/gv_server.h"
 
+#include <cstdio>
+#include <fstream>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -97,6 +100,35 @@ TEST(ServedStudioYaml, ReplacesCamerasAndKeepsTheRest) {
   EXPECT_EQ(config->endpoints.capture_pub, def.endpoints.capture_pub);
   EXPECT_EQ(config->room, def.room);
   EXPECT_FALSE(ServedStudioYaml("[1, 2", cams).ok());
+}
+
+TEST(ServeOptions, WrittenConfigStartsFromTheRoomsFile) {
+  const std::string path = ::testing::TempDir() + "/gv_server_test_room.yaml";
+  {
+    YAML::Node root = YAML::Load(DefaultStudioYaml());
+    root["room"] = "test-room-17";
+    YAML::Emitter e;
+    e << root;
+    std::ofstream(path) << e.c_str();
+  }
+  auto config = LoadStudioConfig(path);
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  auto o = ServeOptions::FromConfig(*config);
+  ASSERT_TRUE(o.ok()) << o.status().ToString();
+  auto text = ServedStudioYaml(o->base_config_yaml, {{"cam00", "127.0.0.2", "HC-SIM-00", GvPixelFormat::kRGB8}});
+  ASSERT_TRUE(text.ok());
+  EXPECT_EQ(ParseStudioConfig(*text, "x")->room, "test-room-17");
+  std::remove(path.c_str());
+}
+
+TEST(GvServer, RefusesOverlappingAddressesBeforeBinding) {
+  PatternFrameSource source(3, 64, 48);
+  ServeOptions o;
+  o.first_address = "127.0.0.2";
+  o.cameras = {{"cam00", "127.0.0.3", "HC-SIM-00", GvPixelFormat::kRGB8}};  // camera 1 is generated at .3
+  auto server = GvServer::Start(source, o);
+  ASSERT_FALSE(server.ok());
+  EXPECT_THAT(server.status().message(), HasSubstr("two cameras at 127.0.0.3"));
 }
 
 TEST(CheckInterfaceAddresses, ReportsMissingAddressesAndTheFix) {
