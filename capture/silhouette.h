@@ -32,7 +32,10 @@ namespace hullcast::capture {
 
 struct CleanupOptions {
   int open_radius = 1;             // (2r+1)² square opening: speckle and one-pixel spurs
-  int close_radius = 1;            // (2r+1)² square closing: one-pixel cracks and gaps
+  // (2r+1)² square closing: bridges one-pixel cracks, but also the narrow gap
+  // between legs or an arm and the body (then filled as a "hole"), which grows
+  // the visual hull; off by default, for noisy cameras.
+  int close_radius = 0;
   int64_t min_component_area = 400;  // foreground components smaller than this (pixels) are dropped
   int64_t max_hole_area = 400;       // holes smaller than this (pixels) are filled
   Status Validate() const;

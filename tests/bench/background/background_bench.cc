@@ -15,6 +15,7 @@
 //
 //   build-*/tests/bench/background/background_bench [--frames N] [--learn K] [--sim] [--small-only]
 #include <algorithm>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/background_segm.hpp>
 
@@ -38,6 +40,14 @@ using namespace hullcast::capture;
 
 ImageView View(const cv::Mat& m) { return {m.data, m.cols, m.rows, m.channels(), m.step[0]}; }
 
+// CPU time of this thread: on a shared machine wall time also counts the slices
+// other processes get, so both are reported; ratios use CPU time.
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 struct Sequence {
   std::string name;
   std::vector<cv::Mat> learn;          // RGB frames for learning
@@ -47,11 +57,12 @@ struct Sequence {
 };
 
 struct Scores {
-  std::vector<double> iou, f1, ms;
-  void Add(const cv::Mat& pred, const cv::Mat& truth, double t) {
+  std::vector<double> iou, f1, ms, cpu;
+  void Add(const cv::Mat& pred, const cv::Mat& truth, double t, double c) {
     iou.push_back(testing::IoU(pred, truth));
     f1.push_back(testing::F1(pred, truth));
     ms.push_back(t);
+    cpu.push_back(c);
   }
   static double Mean(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); }
   static double Median(std::vector<double> v) {
@@ -113,6 +124,9 @@ Result<Sequence> Simulated(int w, int h, int learn, int frames) {
   return s;
 }
 
+std::string g_dump;  // --dump DIR: one test frame (--dump-frame K, default the middle), our masks, the truth
+int g_dump_frame = -1;
+
 void RunSequence(const Sequence& seq) {
   std::printf("\n== %s: %zu learning frames, %zu test frames ==\n", seq.name.c_str(), seq.learn.size(),
               seq.frames.size());
@@ -136,13 +150,28 @@ void RunSequence(const Sequence& seq) {
   (void)ex.Process(*model, View(seq.frames[0]), &mask, &res);
   for (size_t i = 0; i < seq.frames.size(); ++i) {
     Stopwatch w;
+    const double c0 = ThreadCpuMs();
     const Status st = ex.Process(*model, View(seq.frames[i]), &mask, &res);
+    const double cpu = ThreadCpuMs() - c0;
     const double ms = w.ElapsedMs();
     if (!st.ok()) {
       std::printf("process failed: %s\n", st.ToString().c_str());
       return;
     }
-    ours.Add(mask, seq.truth[i], ms);
+    ours.Add(mask, seq.truth[i], ms, cpu);
+    if (!g_dump.empty()) std::printf("frame %zu IoU %.4f\n", i, ours.iou.back());
+    if (!g_dump.empty() && static_cast<int>(i) == (g_dump_frame >= 0 ? g_dump_frame : static_cast<int>(seq.frames.size() / 2))) {
+      std::string tag = g_dump + "/" + std::to_string(mask.cols) + (seq.learn_exclude.empty() ? "_syn" : "_sim");
+      cv::Mat bgr, raw;
+      cv::cvtColor(seq.frames[i], bgr, cv::COLOR_RGB2BGR);
+      cv::imwrite(tag + "_rgb.png", bgr);
+      cv::imwrite(tag + "_ours.png", mask);
+      cv::imwrite(tag + "_truth.png", seq.truth[i]);
+      (void)model->Subtract(View(seq.frames[i]), &raw);
+      cv::imwrite(tag + "_raw.png", raw);
+      std::printf("dumped %s_*.png: fp %d fn %d\n", tag.c_str(), cv::countNonZero(mask & ~seq.truth[i]),
+                  cv::countNonZero(~mask & seq.truth[i]));
+    }
     sub += res.summary.subtract_ms;
     cln += res.summary.cleanup_ms;
     con += res.summary.contour_ms;
@@ -161,22 +190,32 @@ void RunSequence(const Sequence& seq) {
     cv::Mat clean;
     for (size_t i = 0; i < seq.frames.size(); ++i) {
       Stopwatch w;
+      const double c0 = ThreadCpuMs();
       bs->apply(seq.frames[i], fg);
+      const double cpu = ThreadCpuMs() - c0;
       const double ms = w.ElapsedMs();
       const cv::Mat m = fg == 255;
-      raw->Add(m, seq.truth[i], ms);
+      raw->Add(m, seq.truth[i], ms, cpu);
       (void)cleaner.ProcessMask(m, &clean, &r);
-      cleaned->Add(clean, seq.truth[i], ms);
+      cleaned->Add(clean, seq.truth[i], ms, cpu);
     }
   };
   Scores mog_raw, mog_clean, knn_raw, knn_clean;
-  baseline(cv::createBackgroundSubtractorMOG2(500, 16, true), &mog_raw, &mog_clean);
-  baseline(cv::createBackgroundSubtractorKNN(500, 400, true), &knn_raw, &knn_clean);
+  // Their shadow threshold (darkest shadow, as a fraction of the background's
+  // brightness; OpenCV's default 0.5) set to ours, min_brightness, so both accept
+  // the same shadows.
+  const double shadow_limit = BackgroundOptions{}.min_brightness;
+  auto mog2 = cv::createBackgroundSubtractorMOG2(500, 16, true);
+  mog2->setShadowThreshold(shadow_limit);
+  auto knn = cv::createBackgroundSubtractorKNN(500, 400, true);
+  knn->setShadowThreshold(shadow_limit);
+  baseline(mog2, &mog_raw, &mog_clean);
+  baseline(knn, &knn_raw, &knn_clean);
 
-  std::printf("%-34s %8s %8s %10s %10s\n", "method", "IoU", "F1", "ms mean", "ms median");
+  std::printf("%-34s %8s %8s %12s %12s %12s\n", "method", "IoU", "F1", "wall ms mean", "wall median", "cpu ms median");
   auto row = [](const char* name, const Scores& s) {
-    std::printf("%-34s %8.4f %8.4f %10.3f %10.3f\n", name, Scores::Mean(s.iou), Scores::Mean(s.f1), Scores::Mean(s.ms),
-                Scores::Median(s.ms));
+    std::printf("%-34s %8.4f %8.4f %12.3f %12.3f %12.3f\n", name, Scores::Mean(s.iou), Scores::Mean(s.f1),
+                Scores::Mean(s.ms), Scores::Median(s.ms), Scores::Median(s.cpu));
   };
   row("ours (subtract+cleanup+contours)", ours);
   row("MOG2 apply (raw mask)", mog_raw);
@@ -185,18 +224,21 @@ void RunSequence(const Sequence& seq) {
   row("KNN apply + our cleanup (IoU)", knn_clean);
   std::printf("ours split: subtract %.3f ms, cleanup %.3f ms, contours %.3f ms, %.0f contour vertices/frame, kernel %s\n",
               sub / n, cln / n, con / n, verts / n, BackgroundModel::KernelName());
-  std::printf("speed-up vs MOG2: %.1fx (median %.1fx)   vs KNN: %.1fx\n", Scores::Mean(mog_raw.ms) / Scores::Mean(ours.ms),
-              Scores::Median(mog_raw.ms) / Scores::Median(ours.ms), Scores::Mean(knn_raw.ms) / Scores::Mean(ours.ms));
+  const double ours_cpu = Scores::Median(ours.cpu);
+  std::printf("speed-up vs MOG2 (cpu medians): %.1fx (wall medians %.1fx)   vs KNN: %.1fx\n",
+              Scores::Median(mog_raw.cpu) / ours_cpu, Scores::Median(mog_raw.ms) / Scores::Median(ours.ms),
+              Scores::Median(knn_raw.cpu) / ours_cpu);
   std::printf("IoU ours - MOG2: %+.4f (raw), %+.4f (MOG2 cleaned)\n", Scores::Mean(ours.iou) - Scores::Mean(mog_raw.iou),
               Scores::Mean(ours.iou) - Scores::Mean(mog_clean.iou));
   const bool is1080 = seq.frames[0].cols == 1920 && seq.frames[0].rows == 1080;
   if (is1080) {
-    std::printf("target <= 3 ms per 1920x1080 frame on one core: %s (%.3f ms median)\n",
-                Scores::Median(ours.ms) <= 3.0 ? "met" : "NOT met", Scores::Median(ours.ms));
+    std::printf("target <= 3 ms per 1920x1080 frame on one core: %s (cpu median %.3f ms, wall median %.3f ms)\n",
+                ours_cpu <= 3.0 ? "met" : "NOT met", ours_cpu, Scores::Median(ours.ms));
   }
-  std::printf("target >= 5x MOG2: %s; target IoU >= MOG2's: %s\n",
-              Scores::Median(mog_raw.ms) / Scores::Median(ours.ms) >= 5 ? "met" : "NOT met",
-              Scores::Mean(ours.iou) >= Scores::Mean(mog_raw.iou) ? "met" : "NOT met");
+  std::printf("target >= 5x MOG2: %s; target IoU >= MOG2's (raw / cleaned): %s / %s\n",
+              Scores::Median(mog_raw.cpu) / ours_cpu >= 5 ? "met" : "NOT met",
+              Scores::Mean(ours.iou) >= Scores::Mean(mog_raw.iou) ? "met" : "NOT met",
+              Scores::Mean(ours.iou) >= Scores::Mean(mog_clean.iou) ? "met" : "NOT met");
 }
 
 }  // namespace
@@ -209,8 +251,10 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--learn") && i + 1 < argc) learn = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--sim")) with_sim = true;
     else if (!std::strcmp(argv[i], "--small-only")) small_only = true;
+    else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc) g_dump = argv[++i];
+    else if (!std::strcmp(argv[i], "--dump-frame") && i + 1 < argc) g_dump_frame = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--frames N] [--learn K] [--sim] [--small-only]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--frames N] [--learn K] [--sim] [--small-only] [--dump DIR]\n", argv[0]);
       return 2;
     }
   }
