@@ -11,3 +11,8 @@ foreach(name)
 endforeach()
 hullcast_add_test(NAME recon_epvh_dino_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/epvh_dino_test.cc
                   LIBS hullcast_recon_test_support LABEL unit)
+# Live roles (assembler, worker, sequencer): logic without sockets.
+foreach(name assembler sequencer worker)
+  hullcast_add_test(NAME recon_${name}_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc
+                    LIBS hullcast_recon_test_support hullcast_proto LABEL unit)
+endforeach()

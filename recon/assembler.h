@@ -1,0 +1,142 @@
+// The assembler (DESIGN.md §1–2): the first live recon role. Capture daemons
+// publish one SilhouetteFrame per camera and frame; the assembler groups them
+// by frame id and hands one ViewSet per frame to the worker pool.
+//
+// A frame is emitted
+//  - as soon as every expected camera has delivered (complete), or
+//  - at its deadline (measured from the arrival of its first view) when at
+//    least `min_cameras` views are there (partial; the missing ids go into
+//    ViewSet.missing_camera_ids), or
+//  - earlier, when more than `max_frames_in_flight` frames are open and it is
+//    the oldest (same rule: partial if enough views, else dropped).
+// Otherwise it is dropped. Views that arrive for a frame already emitted or
+// dropped are late; a second view of a camera for an open frame is a
+// duplicate; undecodable, wrong-version, invalid or unknown-camera messages
+// are bad. All of these are counted (and logged at debug level) and never
+// stop the assembler (DESIGN.md §6).
+//
+// This file is pure logic: time is passed in (monotonic nanoseconds), so tests
+// drive deadlines with an injected clock; sockets live in recon_daemon.h.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "core/status.h"
+#include "proto/messages.h"
+
+namespace hullcast::recon {
+
+struct AssemblerOptions {
+  // Camera ids (capture topics) that make a complete frame, in the order the
+  // ViewSet lists them. Required (non-empty, unique).
+  std::vector<std::string> expected_camera_ids;
+  // Fewest views a partial frame may be built from. EPVH needs two views to
+  // bound anything; fewer than about half the ring gives a hull too coarse to
+  // be worth sending, so configs usually set more. 0 = every expected camera
+  // (no partial frames).
+  size_t min_cameras = 2;
+  // How long a frame waits for its missing views after its first view
+  // arrived. Default 60 ms = 1.5 frame periods at 25 Hz: the views of one
+  // trigger arrive within a few ms of each other, so a view more than half a
+  // period behind the first one belongs to a camera that lost the frame.
+  int64_t deadline_ns = 60'000'000;
+  // Open frames kept at most (bounded memory): when a view opens one more,
+  // the oldest open frame is closed early.
+  size_t max_frames_in_flight = 8;
+  // Finished frame ids remembered to classify late views (bounded memory).
+  size_t history = 256;
+  // A frame id this far below the newest finished one means the cameras
+  // restarted their trigger count: history is cleared instead of calling
+  // every new view late.
+  uint64_t restart_gap = 1000;
+
+  // Number of views a partial frame needs, min_cameras resolved.
+  size_t RequiredViews() const { return min_cameras == 0 ? expected_camera_ids.size() : min_cameras; }
+  Status Validate() const;
+};
+
+struct AssemblerSummary {
+  uint64_t received = 0;        // messages handed in (good or bad)
+  uint64_t views = 0;           // valid views accepted into an open frame
+  uint64_t complete = 0;        // ViewSets with every expected camera
+  uint64_t partial = 0;         // ViewSets emitted with missing cameras (or a partial view)
+  uint64_t dropped = 0;         // frames closed with fewer than min_cameras views
+  uint64_t evicted = 0;         // frames closed early by max_frames_in_flight (also in partial/dropped)
+  uint64_t late = 0;            // views for a frame already emitted or dropped
+  uint64_t duplicates = 0;      // second view of a camera for an open frame
+  uint64_t missing_views = 0;   // sum of missing cameras over emitted partial frames
+  uint64_t restarts = 0;        // frame-id restarts detected
+  // Bad messages, by cause.
+  uint64_t corrupt = 0;         // bytes that do not parse
+  uint64_t schema_mismatch = 0; // wrong schema_version
+  uint64_t invalid = 0;         // parses but fails proto::Validate
+  uint64_t unknown_camera = 0;  // camera id not expected
+  uint64_t topic_mismatch = 0;  // topic frame is not the camera id
+  size_t in_flight = 0;         // open frames now
+  // Latency from a frame's first view to its emission (monotonic), emitted frames.
+  double assembly_ms_mean = 0;
+  double assembly_ms_max = 0;
+
+  uint64_t bad() const { return corrupt + schema_mismatch + invalid + unknown_camera + topic_mismatch; }
+  uint64_t emitted() const { return complete + partial; }
+  std::string ToString() const;
+};
+
+class Assembler {
+ public:
+  // Options must be valid (a programming error throws std::invalid_argument).
+  // `wall_clock` stamps ViewSet.assembled_wall_ns; default core/clock.h WallNanos.
+  explicit Assembler(AssemblerOptions options, std::function<int64_t()> wall_clock = {});
+
+  // One received message, [topic, payload] (topic may be empty when not
+  // known). Parses and validates; ViewSets ready now are appended to `out`.
+  // Returns the reason a message was rejected (also counted), OK otherwise;
+  // never throws on any input.
+  Status AddMessage(std::string_view topic, std::string_view payload, int64_t now_ns, std::vector<v1::ViewSet>* out);
+  // An already parsed view (still validated here).
+  Status AddView(v1::SilhouetteFrame view, int64_t now_ns, std::vector<v1::ViewSet>* out);
+  // Closes every frame whose deadline has passed.
+  void Poll(int64_t now_ns, std::vector<v1::ViewSet>* out);
+  // Earliest deadline of an open frame, nullopt when none is open.
+  std::optional<int64_t> NextDeadline() const;
+  // Closes every open frame now (shutdown): partial or dropped by the same rule.
+  void Flush(int64_t now_ns, std::vector<v1::ViewSet>* out);
+
+  const AssemblerSummary& summary() const { return summary_; }
+  const AssemblerOptions& options() const { return options_; }
+
+ private:
+  struct OpenFrame {
+    uint64_t frame_id = 0;
+    int64_t first_ns = 0;
+    int64_t deadline_ns = 0;
+    std::vector<std::optional<v1::SilhouetteFrame>> views;  // by expected index
+    size_t count = 0;
+  };
+  Status AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vector<v1::ViewSet>* out);
+  void Close(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted, std::vector<v1::ViewSet>* out);
+  void Remember(uint64_t frame_id);
+  bool IsFinished(uint64_t frame_id) const;
+
+  AssemblerOptions options_;
+  std::function<int64_t()> wall_clock_;
+  std::unordered_map<std::string, size_t> index_of_;  // camera id → expected index
+  std::map<uint64_t, OpenFrame> open_;                // by frame id
+  std::deque<uint64_t> finished_order_;               // oldest first, bounded by history
+  std::unordered_set<uint64_t> finished_;
+  std::optional<uint64_t> newest_finished_;
+  std::optional<uint64_t> forgotten_max_;             // largest id dropped from the history
+  double assembly_ms_sum_ = 0;
+  AssemblerSummary summary_;
+};
+
+}  // namespace hullcast::recon

@@ -1,0 +1,191 @@
+// The live recon roles on their sockets (DESIGN.md §2): the socket edge of
+// recon/assembler.h, recon/worker.h and recon/sequencer.h.
+//
+//   capture PUB ──SUB (binds capture_pub)── assembler ──PUSH (binds assembler_push)──┐
+//   ┌───────────── workers: PULL (connect assembler_push) → EPVH → PUSH (connect sequencer_pull)
+//   └──PULL (binds sequencer_pull)── sequencer ──XPUB (binds mesh_pub, topic "mesh")──▶ tracking, server
+//
+// Who binds: the assembler and the sequencer are the fixed points of the room,
+// so they bind; capture daemons and any number of workers on any host connect
+// to them. capture_pub is bound by the assembler's SUB because one address
+// must collect the PUBs of several capture hosts. Every endpoint accepts the
+// "@" (bind) / ">" (connect) prefixes of core/transport.h to override this.
+//
+// Live-stream queues are bounded and drop the oldest (core/transport.h): the
+// assembler's PUSH uses ZMQ_IMMEDIATE and a small high-water mark, so
+// ViewSets go to idle workers and a frame no worker can take in time is lost
+// (counted) instead of delaying every later one; workers keep the newest
+// `worker_queue` ViewSets. The sequencer publishes with a plain PUB fan-out
+// (an XPUB, so it can count subscriptions): ZeroMQ drops per slow subscriber
+// and subscribers use LiveReceiver for drop-oldest.
+//
+// With CURVE keys in the studio config (security:), binding sockets are CURVE
+// servers and connecting sockets clients (DESIGN.md §2).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/calibration_io.h"
+#include "core/config.h"
+#include "core/status.h"
+#include "core/transport.h"
+#include "recon/assembler.h"
+#include "recon/sequencer.h"
+#include "recon/worker.h"
+
+namespace hullcast::recon {
+
+// The studio config's `recon:` section. Every key is optional:
+//
+//   recon:
+//     workers: 2               # worker threads of `hullcast recon --role worker|all`
+//     min_cameras: 6           # fewest views of a partial frame (0 = all cameras)
+//     deadline_ms: 60          # default 1.5 frame periods of frame_rate
+//     max_frames_in_flight: 8
+//     reorder_window: 8
+//     max_wait_ms: 250         # sequencer wait for a missing frame
+//     worker_queue: 2          # ViewSets a busy worker keeps (newest)
+//     push_hwm: 2              # assembler → worker pipe high-water mark
+//     calibration: ""          # studio calibration file; default: the top-level `calibration`
+//     summary_interval_s: 10   # period of the summary log lines (0 = none)
+//     epvh_parallel: true      # oneTBB inside a frame
+struct ReconOptions {
+  int workers = 2;
+  AssemblerOptions assembler;
+  SequencerOptions sequencer;
+  WorkerOptions worker;
+  size_t worker_queue = 2;
+  int push_hwm = 2;
+  std::string calibration;
+  double summary_interval_s = 10;
+
+  // Defaults above, the camera ids of the config as the expected cameras,
+  // and the section's keys; errors name the key.
+  static Result<ReconOptions> FromConfig(const StudioConfig& config);
+  Status Validate() const;
+};
+
+// Cameras for the workers from the calibration file named by the options or
+// the config. NotFound when neither names one (the caller may then take the
+// cameras from another source, e.g. the simulator).
+Result<std::vector<CameraCalibration>> LoadReconCalibration(const StudioConfig& config, const ReconOptions& options);
+
+// CURVE options for a socket that binds (server) or connects (client); nullopt
+// without keys in the config.
+Result<std::optional<transport::CurveOptions>> CurveFor(const SecurityConfig& security, transport::Attach attach);
+
+// Shared by the daemons: the loop runs until `stop` becomes true, waking at
+// least every `poll_ms` to look at it.
+struct LoopOptions {
+  int poll_ms = 100;
+  double summary_interval_s = 10;
+};
+
+class AssemblerDaemon {
+ public:
+  struct Options {
+    AssemblerOptions assembler;
+    std::string capture_endpoint;  // default: bind
+    std::string push_endpoint;     // default: bind
+    int push_hwm = 2;
+    size_t push_queue = 4;         // ViewSets waiting while no worker accepts (drop-oldest)
+    SecurityConfig security;
+    LoopOptions loop;
+  };
+  static Result<std::unique_ptr<AssemblerDaemon>> Create(const Options& options);
+  // Addresses actually bound (resolved ports), or the connect address.
+  const std::string& capture_address() const { return capture_address_; }
+  const std::string& push_address() const { return push_address_; }
+  // Runs the loop (the thread that calls it owns the sockets from then on).
+  Status Run(const std::atomic<bool>& stop);
+  AssemblerSummary Snapshot() const;
+  uint64_t push_dropped() const { return push_dropped_.load(); }
+
+ private:
+  AssemblerDaemon(const Options& o, zmq::socket_t sub, zmq::socket_t push);
+  Options options_;
+  zmq::socket_t sub_;
+  transport::LiveSender push_;
+  Assembler assembler_;
+  std::string capture_address_, push_address_;
+  mutable std::mutex mu_;
+  AssemblerSummary snapshot_;
+  std::atomic<uint64_t> push_dropped_{0};
+};
+
+class WorkerDaemon {
+ public:
+  struct Options {
+    WorkerOptions worker;
+    std::vector<CameraCalibration> cameras;
+    std::string pull_endpoint;  // default: connect
+    std::string push_endpoint;  // default: connect
+    size_t queue = 2;           // newest ViewSets kept while busy
+    int pull_hwm = 2;
+    SecurityConfig security;
+    LoopOptions loop;
+    std::string name = "worker";  // in log lines
+  };
+  static Result<std::unique_ptr<WorkerDaemon>> Create(const Options& options);
+  Status Run(const std::atomic<bool>& stop);
+  WorkerSummary Snapshot() const;
+  uint64_t dropped() const { return dropped_.load(); }  // ViewSets superseded in the queue
+
+ private:
+  WorkerDaemon(const Options& o, Worker worker, zmq::socket_t pull, zmq::socket_t push);
+  Options options_;
+  Worker worker_;
+  transport::LiveReceiver pull_;
+  transport::LiveSender push_;
+  mutable std::mutex mu_;
+  WorkerSummary snapshot_;
+  std::atomic<uint64_t> dropped_{0};
+};
+
+class SequencerDaemon {
+ public:
+  struct Options {
+    SequencerOptions sequencer;
+    std::string pull_endpoint;  // default: bind
+    std::string pub_endpoint;   // default: bind
+    SecurityConfig security;
+    LoopOptions loop;
+  };
+  static Result<std::unique_ptr<SequencerDaemon>> Create(const Options& options);
+  const std::string& pull_address() const { return pull_address_; }
+  const std::string& pub_address() const { return pub_address_; }
+  Status Run(const std::atomic<bool>& stop);
+  SequencerSummary Snapshot() const;
+  // Topics subscribed on the mesh PUB (ZeroMQ forwards each distinct
+  // subscription once): lets a caller wait until a subscriber is connected.
+  int subscriptions() const { return subscriptions_.load(); }
+
+ private:
+  SequencerDaemon(const Options& o, zmq::socket_t pull, zmq::socket_t pub);
+  void Publish(std::vector<v1::MeshFrame>& frames);
+  Options options_;
+  zmq::socket_t pull_, pub_;
+  Sequencer sequencer_;
+  std::string pull_address_, pub_address_;
+  mutable std::mutex mu_;
+  SequencerSummary snapshot_;
+  std::atomic<int> subscriptions_{0};
+  uint64_t publish_errors_ = 0;
+};
+
+enum class ReconRole { kAssembler, kWorker, kSequencer, kAll };
+Result<ReconRole> ParseReconRole(const std::string& name);
+
+// Runs `role` (all = sequencer, assembler and `workers` workers as threads of
+// this process) from the config until `stop` is set. `cameras` is needed for
+// worker and all. Returns the first daemon error, OK on a clean stop.
+Status RunRecon(const StudioConfig& config, const ReconOptions& options, ReconRole role,
+                const std::vector<CameraCalibration>& cameras, const std::atomic<bool>& stop);
+
+}  // namespace hullcast::recon

@@ -1,0 +1,115 @@
+#include "recon/sequencer.h"
+
+#include <algorithm>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/clock.h"
+#include "core/log.h"
+
+namespace hullcast::recon {
+
+Status SequencerOptions::Validate() const {
+  if (reorder_window == 0) return InvalidArgumentError("sequencer: reorder_window must be at least 1");
+  if (max_wait_ns < 0) return InvalidArgumentError("sequencer: max_wait must not be negative");
+  if (restart_gap == 0) return InvalidArgumentError("sequencer: restart_gap must be at least 1");
+  return Status::Ok();
+}
+
+std::string SequencerSummary::ToString() const {
+  std::ostringstream s;
+  s << "received " << received << ", published " << published << " (partial " << partial << ", not closed "
+    << not_closed << "), late " << late << ", duplicates " << duplicates << ", gaps " << gaps << ", bad " << bad
+    << ", held " << held << ", restarts " << restarts << ", hold ms mean " << hold_ms_mean << " max " << hold_ms_max;
+  return s.str();
+}
+
+Sequencer::Sequencer(SequencerOptions options, std::function<int64_t()> wall_clock)
+    : options_(options), wall_clock_(std::move(wall_clock)) {
+  if (Status s = options_.Validate(); !s.ok()) throw std::invalid_argument(s.ToString());
+  if (!wall_clock_) wall_clock_ = [] { return WallNanos(); };
+}
+
+Status Sequencer::AddMessage(std::string_view payload, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  auto frame = proto::ParseAndValidate<v1::MeshFrame>(payload);
+  if (!frame.ok()) {
+    ++summary_.received;
+    ++summary_.bad;
+    Log("recon")->debug("sequencer: bad mesh frame: {}", frame.status().ToString());
+    Poll(now_ns, out);
+    return frame.status();
+  }
+  Add(std::move(frame).value(), now_ns, out);
+  return Status::Ok();
+}
+
+void Sequencer::Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  ++summary_.received;
+  const uint64_t id = frame.frame_id();
+  if (last_ && id + options_.restart_gap < *last_) {
+    ++summary_.restarts;
+    Log("recon")->info("sequencer: frame id {} after {}: trigger count restarted", id, *last_);
+    Flush(now_ns, out);
+    last_.reset();
+  }
+  if (last_ && id <= *last_) {
+    if (id == *last_) {
+      ++summary_.duplicates;
+    } else {
+      ++summary_.late;
+      Log("recon")->debug("sequencer: frame {} arrived after frame {} was published: dropped", id, *last_);
+    }
+    Poll(now_ns, out);
+    return;
+  }
+  if (held_.count(id)) {
+    ++summary_.duplicates;
+    Poll(now_ns, out);
+    return;
+  }
+  held_.emplace(id, Held{std::move(frame), now_ns});
+  Poll(now_ns, out);
+}
+
+void Sequencer::Release(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  auto it = held_.begin();
+  const uint64_t id = it->first;
+  if (last_ && id > *last_ + 1) summary_.gaps += id - *last_ - 1;
+  Held h = std::move(it->second);
+  held_.erase(it);
+  last_ = id;
+  const double ms = (now_ns - h.arrived_ns) * 1e-6;
+  hold_ms_sum_ += ms;
+  ++summary_.published;
+  summary_.hold_ms_mean = hold_ms_sum_ / static_cast<double>(summary_.published);
+  summary_.hold_ms_max = std::max(summary_.hold_ms_max, ms);
+  if (h.frame.stats().partial()) ++summary_.partial;
+  if (!h.frame.stats().closed() || !h.frame.stats().manifold()) ++summary_.not_closed;
+  h.frame.mutable_times()->set_published_wall_ns(wall_clock_());
+  out->push_back(std::move(h.frame));
+}
+
+void Sequencer::Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  while (!held_.empty()) {
+    const auto& [id, head] = *held_.begin();
+    const bool successor = last_ && id == *last_ + 1;
+    const bool window_full = held_.size() > options_.reorder_window;
+    const bool waited = now_ns - head.arrived_ns >= options_.max_wait_ns;
+    if (!successor && !window_full && !waited) break;
+    Release(now_ns, out);
+  }
+  summary_.held = held_.size();
+}
+
+std::optional<int64_t> Sequencer::NextDeadline() const {
+  if (held_.empty()) return std::nullopt;
+  // Only the head's wait matters: everything behind it is released after it.
+  return held_.begin()->second.arrived_ns + options_.max_wait_ns;
+}
+
+void Sequencer::Flush(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  while (!held_.empty()) Release(now_ns, out);
+  summary_.held = 0;
+}
+
+}  // namespace hullcast::recon

@@ -1,0 +1,97 @@
+// The sequencer (DESIGN.md §1–2): the last live recon role. Workers finish
+// frames out of order (frame-parallel pool, Franco, Ménier, Boyer & Raffin
+// 2004); tracking needs them in order (§3, ordered input). The sequencer holds
+// finished MeshFrames in a bounded reorder window and publishes them in
+// increasing frame id.
+//
+// Release rule for the held frame with the smallest id (the head):
+//  - at once when it is the successor of the last published frame;
+//  - otherwise (a gap: the frame in between is still being built, or was
+//    dropped by the assembler or lost with a worker) when more than
+//    `reorder_window` frames are held, or when the head has waited
+//    `max_wait_ns` since it arrived. The skipped ids are counted as gaps.
+// A frame whose id is not above the last published one arrives too late: it
+// is dropped and counted (publishing it would break the order). Pure logic;
+// time is passed in, sockets live in recon_daemon.h.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "proto/messages.h"
+
+namespace hullcast::recon {
+
+struct SequencerOptions {
+  // Frames held while waiting for a missing earlier one. With W workers a
+  // frame is normally at most W − 1 frames behind its successors, so the
+  // default covers pools of up to 8 workers.
+  size_t reorder_window = 8;
+  // How long the head of the window waits for a missing predecessor. Default
+  // 250 ms: several EPVH times (a few to tens of ms per frame), short enough
+  // for live display.
+  int64_t max_wait_ns = 250'000'000;
+  // A frame id this far below the last published one means the cameras
+  // restarted their trigger count: the sequence restarts instead of dropping
+  // every new frame as late.
+  uint64_t restart_gap = 1000;
+  Status Validate() const;
+};
+
+struct SequencerSummary {
+  uint64_t received = 0;
+  uint64_t published = 0;
+  uint64_t late = 0;         // arrived after a later frame was published: dropped
+  uint64_t duplicates = 0;   // same frame id twice (held or just published): dropped
+  uint64_t gaps = 0;         // frame ids skipped when the window was released past them
+  uint64_t restarts = 0;
+  uint64_t bad = 0;          // payloads that did not parse or validate
+  uint64_t partial = 0;      // published frames built from a partial ViewSet
+  uint64_t not_closed = 0;   // published frames whose mesh was not closed or not manifold
+  size_t held = 0;           // frames in the window now
+  double hold_ms_mean = 0;   // time frames spent in the window
+  double hold_ms_max = 0;
+  std::string ToString() const;
+};
+
+class Sequencer {
+ public:
+  // Options must be valid (a programming error throws std::invalid_argument).
+  // `wall_clock` stamps times.published_wall_ns; default WallNanos.
+  explicit Sequencer(SequencerOptions options, std::function<int64_t()> wall_clock = {});
+
+  // Parses and validates a worker's message; frames ready to publish, in
+  // order, are appended to `out`. Bad input is counted and returned, never thrown.
+  Status AddMessage(std::string_view payload, int64_t now_ns, std::vector<v1::MeshFrame>* out);
+  void Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFrame>* out);
+  // Releases what the window or the wait limit allows now.
+  void Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out);
+  // When Poll may next release something, nullopt when nothing is held.
+  std::optional<int64_t> NextDeadline() const;
+  // Publishes everything held (shutdown).
+  void Flush(int64_t now_ns, std::vector<v1::MeshFrame>* out);
+
+  std::optional<uint64_t> last_published() const { return last_; }
+  const SequencerSummary& summary() const { return summary_; }
+
+ private:
+  struct Held {
+    v1::MeshFrame frame;
+    int64_t arrived_ns;
+  };
+  void Release(int64_t now_ns, std::vector<v1::MeshFrame>* out);
+
+  SequencerOptions options_;
+  std::function<int64_t()> wall_clock_;
+  std::map<uint64_t, Held> held_;
+  std::optional<uint64_t> last_;
+  double hold_ms_sum_ = 0;
+  SequencerSummary summary_;
+};
+
+}  // namespace hullcast::recon

@@ -1,0 +1,152 @@
+#include "recon/worker.h"
+
+#include <algorithm>
+#include <limits>
+#include <sstream>
+
+#include "core/clock.h"
+#include "core/log.h"
+#include "proto/convert.h"
+
+namespace hullcast::recon {
+
+Status WorkerOptions::Validate() const {
+  HC_RETURN_IF_ERROR(epvh.Validate());
+  if (min_views < 2) return InvalidArgumentError("worker: min_views must be at least 2 (one view bounds nothing)");
+  return Status::Ok();
+}
+
+std::string WorkerSummary::ToString() const {
+  std::ostringstream s;
+  s << "received " << received << ", built " << built << " (partial " << partial << ", not closed " << not_closed
+    << "), errors " << errors << ", skipped views " << skipped_views << ", recon ms mean " << recon_ms_mean << " max "
+    << recon_ms_max;
+  return s.str();
+}
+
+Result<Worker> Worker::Create(const std::vector<CameraCalibration>& cameras, const WorkerOptions& options) {
+  HC_RETURN_IF_ERROR(options.Validate());
+  if (cameras.empty()) return InvalidArgumentError("worker: no cameras in the calibration");
+  std::unordered_map<std::string, Camera> by_id;
+  for (const auto& c : cameras) {
+    if (c.id.empty()) return InvalidArgumentError("worker: a calibrated camera has no id");
+    if (c.camera.width <= 0 || c.camera.height <= 0) {
+      return InvalidArgumentError("worker: camera '" + c.id + "' has no image size");
+    }
+    if (!by_id.emplace(c.id, c.camera).second) {
+      return InvalidArgumentError("worker: duplicate camera id '" + c.id + "' in the calibration");
+    }
+  }
+  return Worker(std::move(by_id), options);
+}
+
+Result<v1::MeshFrame> Worker::ProcessMessage(std::string_view payload) {
+  v1::ViewSet set;
+  if (Status s = proto::ParseInto(payload, &set); !s.ok()) {
+    ++summary_.received;
+    ++summary_.errors;
+    return s.WithContext("worker: ViewSet");
+  }
+  return Process(set);
+}
+
+Result<v1::MeshFrame> Worker::Process(const v1::ViewSet& set) {
+  ++summary_.received;
+  auto r = Build(set);
+  if (!r.ok()) {
+    ++summary_.errors;
+    Log("recon")->debug("worker: frame {}: {}", set.frame_id(), r.status().ToString());
+  }
+  return r;
+}
+
+Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
+  HC_RETURN_IF_ERROR(proto::Validate(set));
+  const int64_t start_wall = WallNanos();
+  Stopwatch sw;
+
+  std::vector<EpvhView> views;
+  std::vector<std::string> used;
+  views.reserve(set.views_size());
+  bool skipped = false;
+  int64_t trigger = std::numeric_limits<int64_t>::max();
+  int64_t capture = 0;
+  for (const auto& v : set.views()) {
+    auto cam = cameras_.find(v.camera_id());
+    std::string why;
+    if (cam == cameras_.end()) {
+      why = "not in the calibration";
+    } else if (static_cast<int>(v.width()) != cam->second.width || static_cast<int>(v.height()) != cam->second.height) {
+      why = "image " + std::to_string(v.width()) + "x" + std::to_string(v.height()) + " but calibrated " +
+            std::to_string(cam->second.width) + "x" + std::to_string(cam->second.height);
+    } else if (options_.skip_background_learning && v.background_learning()) {
+      why = "background model still learning";
+    }
+    Result<Silhouette> silhouette = why.empty() ? proto::SilhouetteFromProto(v) : Result<Silhouette>(InvalidArgumentError(why));
+    if (!silhouette.ok()) {
+      ++summary_.skipped_views;
+      skipped = true;
+      Log("recon")->debug("worker: frame {}: view of '{}' skipped: {}", set.frame_id(), v.camera_id(),
+                          silhouette.status().message());
+      continue;
+    }
+    views.push_back({cam->second, std::move(silhouette).value()});
+    used.push_back(v.camera_id());
+    // The trigger time on the wall clock is not in the message (exposure is
+    // in camera clocks); the earliest host receive time bounds it from above.
+    if (v.receive_wall_ns() > 0) trigger = std::min(trigger, v.receive_wall_ns());
+    capture = std::max(capture, v.publish_wall_ns());
+  }
+  if (views.size() < options_.min_views) {
+    return FailedPreconditionError("frame " + std::to_string(set.frame_id()) + ": " + std::to_string(views.size()) +
+                                   " usable views, need " + std::to_string(options_.min_views));
+  }
+
+  HC_ASSIGN_OR_RETURN(EpvhResult hull, ComputeEpvh(views, options_.epvh));
+  const int64_t end_wall = WallNanos();
+  const double ms = sw.ElapsedMs();
+  const EpvhSummary& es = hull.summary;
+
+  v1::MeshFrame out;
+  out.set_schema_version(proto::kSchemaVersion);
+  out.set_frame_id(set.frame_id());
+  proto::MeshToProto(hull.mesh, &out);
+  auto* t = out.mutable_times();
+  t->set_trigger_wall_ns(trigger == std::numeric_limits<int64_t>::max() ? 0 : trigger);
+  t->set_capture_wall_ns(capture);
+  t->set_assembled_wall_ns(set.assembled_wall_ns());
+  t->set_recon_start_wall_ns(start_wall);
+  t->set_recon_end_wall_ns(end_wall);
+  if (options_.stage_times) {
+    // Ends of the EPVH stages on the wall clock (cumulative from recon start).
+    double at_ms = 0;
+    for (auto [name, stage_ms] : {std::pair{"epvh_prepare", es.ms_prepare}, std::pair{"epvh_viewing_edges", es.ms_viewing_edges},
+                                  std::pair{"epvh_walks", es.ms_walks}, std::pair{"epvh_faces", es.ms_faces},
+                                  std::pair{"epvh_topology", es.ms_topology}}) {
+      at_ms += stage_ms;
+      auto* e = t->add_extra();
+      e->set_stage(name);
+      e->set_wall_ns(start_wall + static_cast<int64_t>(at_ms * 1e6));
+    }
+  }
+  auto* st = out.mutable_stats();
+  const bool partial = set.partial() || skipped;
+  st->set_contour_vertices(es.contour_vertices);
+  st->set_closed(es.closed);
+  st->set_manifold(es.manifold);
+  st->set_partial(partial);
+  st->set_camera_count(static_cast<uint32_t>(views.size()));
+  st->set_components(static_cast<uint32_t>(es.components));
+  st->set_recon_ms(ms);
+  for (auto& id : used) out.add_camera_ids(std::move(id));
+
+  ++summary_.built;
+  if (partial) ++summary_.partial;
+  if (!es.closed || !es.manifold) ++summary_.not_closed;
+  recon_ms_sum_ += ms;
+  summary_.recon_ms_mean = recon_ms_sum_ / static_cast<double>(summary_.built);
+  summary_.recon_ms_max = std::max(summary_.recon_ms_max, ms);
+  return out;
+}
+
+}  // namespace hullcast::recon

@@ -1,0 +1,188 @@
+// Sequencer logic without sockets: order restoration, the reorder window, the
+// wait limit on an injected clock, late and duplicate frames, bad input.
+#include "recon/sequencer.h"
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace hullcast::recon {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::ElementsAreArray;
+
+constexpr int64_t kMs = 1'000'000;
+
+v1::MeshFrame Mesh(uint64_t id, bool partial = false) {
+  v1::MeshFrame m;
+  m.set_schema_version(proto::kSchemaVersion);
+  m.set_frame_id(id);
+  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f}) m.add_vertices(v);
+  for (uint32_t i : {0u, 2u, 1u, 0u, 1u, 3u, 0u, 3u, 2u, 1u, 2u, 3u}) m.add_faces(i);
+  m.mutable_stats()->set_closed(true);
+  m.mutable_stats()->set_manifold(true);
+  m.mutable_stats()->set_partial(partial);
+  return m;
+}
+
+std::vector<uint64_t> Ids(const std::vector<v1::MeshFrame>& frames) {
+  std::vector<uint64_t> out;
+  for (const auto& f : frames) out.push_back(f.frame_id());
+  return out;
+}
+
+SequencerOptions Options(size_t window, int64_t wait_ms) {
+  SequencerOptions o;
+  o.reorder_window = window;
+  o.max_wait_ns = wait_ms * kMs;
+  return o;
+}
+
+TEST(SequencerOptions, Validate) {
+  EXPECT_TRUE(SequencerOptions{}.Validate().ok());
+  EXPECT_FALSE(Options(0, 10).Validate().ok());
+  EXPECT_FALSE(Options(4, -1).Validate().ok());
+}
+
+TEST(Sequencer, FirstFrameWaitsThenSuccessorsGoAtOnce) {
+  Sequencer s(Options(4, 100), [] { return int64_t{42}; });
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(10), 0, &out);
+  EXPECT_TRUE(out.empty());  // nothing published yet: an earlier frame may still come
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(100 * kMs));
+  s.Add(Mesh(9), 5 * kMs, &out);
+  // The head is now frame 9, which arrived at 5 ms: it waits until 105 ms.
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(105 * kMs));
+  s.Poll(104 * kMs, &out);
+  EXPECT_TRUE(out.empty());
+  s.Poll(105 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(9, 10));
+  EXPECT_EQ(out[0].times().published_wall_ns(), 42);
+  out.clear();
+  s.Add(Mesh(11), 106 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(11));
+  EXPECT_EQ(s.summary().published, 3u);
+  EXPECT_EQ(s.summary().gaps, 0u);
+}
+
+TEST(Sequencer, RestoresOrderOfShuffledFrames) {
+  // Two workers finishing alternately out of order, as a pool does.
+  Sequencer s(Options(8, 1000));
+  std::vector<v1::MeshFrame> out;
+  const std::vector<uint64_t> arrival = {1, 0, 3, 2, 5, 4, 7, 6, 9, 8};
+  for (size_t i = 0; i < arrival.size(); ++i) s.Add(Mesh(arrival[i]), static_cast<int64_t>(i) * kMs, &out);
+  s.Poll(2000 * kMs, &out);
+  std::vector<uint64_t> expected(10);
+  std::iota(expected.begin(), expected.end(), 0);
+  EXPECT_THAT(Ids(out), ElementsAreArray(expected));
+  EXPECT_EQ(s.summary().late, 0u);
+  EXPECT_EQ(s.summary().gaps, 0u);
+}
+
+TEST(Sequencer, RandomPermutationsWithinTheWindowComeOutSorted) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 50; ++trial) {
+    Sequencer s(Options(6, 1000));
+    std::vector<uint64_t> ids(200);
+    std::iota(ids.begin(), ids.end(), 1000);
+    // Shuffle inside blocks of 5 (displacement < window).
+    for (size_t b = 0; b < ids.size(); b += 5) std::shuffle(ids.begin() + b, ids.begin() + b + 5, rng);
+    std::vector<v1::MeshFrame> out;
+    int64_t t = 0;
+    for (uint64_t id : ids) s.Add(Mesh(id), t += kMs, &out);
+    s.Flush(t, &out);
+    std::vector<uint64_t> got = Ids(out);
+    ASSERT_TRUE(std::is_sorted(got.begin(), got.end()));
+    // Displacements stay below the window, so nothing is late or skipped.
+    EXPECT_EQ(got.size(), 200u);
+    EXPECT_EQ(s.summary().late, 0u);
+    EXPECT_EQ(s.summary().gaps, 0u);
+  }
+}
+
+TEST(Sequencer, GapIsSkippedAfterMaxWait) {
+  Sequencer s(Options(8, 100));
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(0), 0, &out);
+  s.Poll(100 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(0));
+  out.clear();
+  s.Add(Mesh(2), 110 * kMs, &out);  // frame 1 was dropped upstream
+  s.Add(Mesh(3), 120 * kMs, &out);
+  EXPECT_TRUE(out.empty());
+  s.Poll(209 * kMs, &out);
+  EXPECT_TRUE(out.empty());
+  s.Poll(210 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(2, 3));
+  EXPECT_EQ(s.summary().gaps, 1u);
+  // Frame 1 turns up after 2 was published: too late.
+  out.clear();
+  s.Add(Mesh(1), 300 * kMs, &out);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(s.summary().late, 1u);
+}
+
+TEST(Sequencer, FullWindowReleasesPastTheGap) {
+  Sequencer s(Options(3, 1'000'000));
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(0), 0, &out);
+  s.Flush(0, &out);
+  out.clear();
+  for (uint64_t id : {2, 3, 4}) s.Add(Mesh(id), 0, &out);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(s.summary().held, 3u);
+  s.Add(Mesh(5), 0, &out);  // 4 held > window 3: release the head and what follows it
+  EXPECT_THAT(Ids(out), ElementsAre(2, 3, 4, 5));
+  EXPECT_EQ(s.summary().gaps, 1u);
+  EXPECT_EQ(s.summary().held, 0u);
+}
+
+TEST(Sequencer, DuplicatesAreDropped) {
+  Sequencer s(Options(4, 100));
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(0), 0, &out);
+  s.Add(Mesh(0), 1, &out);  // held duplicate
+  s.Poll(100 * kMs, &out);
+  s.Add(Mesh(0), 101 * kMs, &out);  // published duplicate
+  EXPECT_THAT(Ids(out), ElementsAre(0));
+  EXPECT_EQ(s.summary().duplicates, 2u);
+  EXPECT_EQ(s.summary().late, 0u);
+}
+
+TEST(Sequencer, BadPayloadsAreCounted) {
+  Sequencer s(Options(4, 0));
+  std::vector<v1::MeshFrame> out;
+  EXPECT_FALSE(s.AddMessage(std::string("\x12\xff\xff\xff\xff\x0f", 6), 0, &out).ok());
+  v1::MeshFrame bad = Mesh(1);
+  bad.add_faces(99);  // face array not a multiple of 3, index out of range
+  EXPECT_FALSE(s.AddMessage(bad.SerializeAsString(), 0, &out).ok());
+  v1::MeshFrame v2 = Mesh(1);
+  v2.set_schema_version(2);
+  EXPECT_FALSE(s.AddMessage(v2.SerializeAsString(), 0, &out).ok());
+  EXPECT_EQ(s.summary().bad, 3u);
+  EXPECT_TRUE(out.empty());
+  ASSERT_TRUE(s.AddMessage(Mesh(1, true).SerializeAsString(), 0, &out).ok());
+  EXPECT_THAT(Ids(out), ElementsAre(1));  // max_wait 0: released at once
+  EXPECT_EQ(s.summary().partial, 1u);
+}
+
+TEST(Sequencer, RestartOfTheTriggerCount) {
+  SequencerOptions o = Options(4, 0);
+  o.restart_gap = 100;
+  Sequencer s(o);
+  std::vector<v1::MeshFrame> out;
+  for (uint64_t id = 5000; id < 5003; ++id) s.Add(Mesh(id), 0, &out);
+  s.Add(Mesh(0), 0, &out);
+  s.Add(Mesh(1), 0, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(5000, 5001, 5002, 0, 1));
+  EXPECT_EQ(s.summary().restarts, 1u);
+  EXPECT_EQ(s.summary().late, 0u);
+}
+
+}  // namespace
+}  // namespace hullcast::recon
