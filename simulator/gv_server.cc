@@ -29,6 +29,8 @@ constexpr guint32 kRegTriggerMode = ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE;
 constexpr guint32 kRegTriggerSource = ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE;
 constexpr guint32 kRegTriggerSoftware = ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE;
 constexpr guint32 kRegAcquisition = ARV_FAKE_CAMERA_REGISTER_ACQUISITION;
+// GigE Vision bootstrap register SCPS0 (stream channel 0 packet size), low 16 bits.
+constexpr guint32 kRegStreamChannel0PacketSize = 0x0d04;
 constexpr guint32 kTriggerSourceLine0 = 0;     // enum values of its GenICam XML
 constexpr guint32 kTriggerSourceSoftware = 1;
 constexpr size_t kSerialMax = 16;  // ARV_GVBS_SERIAL_NUMBER_SIZE, terminator included
@@ -215,6 +217,8 @@ class CameraServer {
       arv_fake_camera_write_register(ctx->fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, size.height);
       arv_fake_camera_write_register(ctx->fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT,
                                      static_cast<guint32>(spec_.pixel_format));
+      arv_fake_camera_write_register(ctx->fake, kRegStreamChannel0PacketSize,
+                                     static_cast<guint32>(shared_.options->packet_size));
     }
     ctx_ = std::move(ctx);
     return Status::Ok();
@@ -419,6 +423,9 @@ Status ServeOptions::Validate(int num_cameras) const {
                                 " is not in [0, trigger_poll_hz]");
   }
   if (first_frame < 0) return InvalidArgumentError("serve.first_frame: must be >= 0");
+  if (packet_size < 576 || packet_size > 65000) {
+    return InvalidArgumentError("serve.packet_size: " + std::to_string(packet_size) + " is not in [576, 65000]");
+  }
   HC_RETURN_IF_ERROR(ParseGvPixelFormat(pixel_format).status().WithContext("serve.pixel_format"));
   HC_RETURN_IF_ERROR(ParseIpv4(first_address, "serve.first_address").status());
   if (serial_prefix.size() + 2 >= kSerialMax) {
@@ -457,7 +464,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
   if (serve.IsDefined() && !serve.IsNull()) {
     if (!serve.IsMap()) return InvalidArgumentError(where + ": expected a map");
     static const std::set<std::string> known = {"first_address", "serial_prefix", "pixel_format", "line0_rate_hz",
-                                                "trigger_poll_hz", "first_frame", "prefetch", "config_out",
+                                                "trigger_poll_hz", "first_frame", "prefetch", "config_out", "packet_size",
                                                 "trigger_log"};
     for (const auto& kv : serve) {
       const std::string key = kv.first.as<std::string>();
@@ -471,6 +478,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
         else if (key == "trigger_poll_hz") o.trigger_poll_hz = kv.second.as<double>();
         else if (key == "first_frame") o.first_frame = kv.second.as<int64_t>();
         else if (key == "prefetch") o.prefetch = kv.second.as<bool>();
+        else if (key == "packet_size") o.packet_size = kv.second.as<int>();
         else if (key == "config_out") o.config_out = kv.second.as<std::string>();
         else if (key == "trigger_log") o.trigger_log = kv.second.as<std::string>();
       } catch (const YAML::Exception&) {

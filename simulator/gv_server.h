@@ -71,6 +71,11 @@ struct ServeOptions {
   // How often each fake camera looks at its trigger register: the latency of a
   // software trigger is at most 1 / trigger_poll_hz (fake camera default 25 Hz).
   double trigger_poll_hz = 200.0;
+  // Power-on GevSCPSPacketSize (bytes per GVSP packet, headers included); the
+  // receiver may change it. Jumbo-frame size, as GigE Vision rooms run: loopback's
+  // MTU is 64 KiB, and a frame in fewer packets costs both sides fewer system
+  // calls (Aravis' fake camera defaults to 1400).
+  int packet_size = 8192;
   int64_t first_frame = 0;  // scene frame of trigger index 0
   // Render the next frame of each camera in the background while the receiver
   // works on the current one, so the device's thread (which also answers GVCP)

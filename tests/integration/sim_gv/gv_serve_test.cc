@@ -56,6 +56,7 @@ TEST_F(GvServeTest, EveryPixelFormatShowsTheRecordedSceneFrame) {
     auto client = GvClient::Open("127.0.0.60", cfg);
     ASSERT_TRUE(client.ok()) << name << ": " << client.status().ToString();
     EXPECT_EQ((*client)->Serial(), "HC-SIM-00");
+    EXPECT_EQ(arv_camera_gv_get_packet_size((*client)->camera(), nullptr), 8192u);  // ServeOptions::packet_size
     for (int i = 0; i < 5; ++i) {
       auto r = (*client)->TriggerAndPop(3000);
       ASSERT_TRUE(r.ok()) << name << ": " << r.status().ToString();
