@@ -116,13 +116,18 @@ TEST_F(GvServeTest, Line0PulsesTriggerEveryCameraAtTheSameInstant) {
     ASSERT_TRUE(c.ok()) << c.status().ToString();
     clients.push_back(std::move(c).value());
   }
-  // Alternate between the cameras so neither stream runs out of buffers; the
-  // first frame of each is skipped (the fake camera polls every 100 ms until it
-  // has sent one, so it can answer a pulse late).
+  // Only frames after both receivers are streaming count (opening a camera takes
+  // a while, and the fake camera polls every 100 ms until it sent its first
+  // frame, so it can answer a pulse late). Alternate between the cameras so
+  // neither stream runs out of buffers.
+  const int64_t t_ready = WallNanos() + 150'000'000;
   std::map<int64_t, std::vector<TriggerEntry>> by_pulse;
-  for (int i = 0; i < 20; ++i) {
+  int counted[2] = {0, 0};
+  Deadline deadline(30s);
+  while ((counted[0] < 15 || counted[1] < 15) && !deadline.Expired()) {
     for (int cam = 0; cam < 2; ++cam) {
-      auto r = clients[cam]->Pop(3000);
+      if (counted[cam] >= 15) continue;
+      auto r = clients[cam]->Pop(5000);
       ASSERT_TRUE(r.ok()) << "camera " << cam << ": " << r.status().ToString();
       ASSERT_EQ(r->status, ARV_BUFFER_STATUS_SUCCESS);
       auto e = server->record().FindByFrameId(cam, r->frame_id);
@@ -132,7 +137,9 @@ TEST_F(GvServeTest, Line0PulsesTriggerEveryCameraAtTheSameInstant) {
       ASSERT_TRUE(code.ok()) << code.status().ToString();
       EXPECT_EQ(code->frame, e->scene_frame);
       EXPECT_EQ(code->camera, cam);
-      if (i > 0) by_pulse[e->trigger_index].push_back(*e);
+      if (e->wall_ns < t_ready) continue;
+      ++counted[cam];
+      by_pulse[e->trigger_index].push_back(*e);
     }
   }
   int shared = 0;
@@ -143,7 +150,7 @@ TEST_F(GvServeTest, Line0PulsesTriggerEveryCameraAtTheSameInstant) {
     EXPECT_EQ(entries[0].scene_frame, entries[1].scene_frame);
     skew.push_back(std::llabs(entries[0].wall_ns - entries[1].wall_ns));
   }
-  EXPECT_GE(shared, 10);  // of 19 per camera; the second client starts later
+  EXPECT_GE(shared, 10);  // of 15 per camera (a pulse can find one camera busy)
   // Both devices wake on the same 1/trigger_poll_hz grid (5 ms) after a pulse. A
   // loaded machine can delay one thread now and then, so the median is checked.
   ASSERT_FALSE(skew.empty());
