@@ -23,6 +23,7 @@ constexpr float kKey = 0.80f;
 const Eigen::Vector3f kFloorAlbedo(0.13f, 0.58f, 0.20f);
 const Eigen::Vector3f kBackdropAlbedo(0.10f, 0.66f, 0.22f);
 const Eigen::Vector3f kOutsideAlbedo(0.16f, 0.16f, 0.17f);  // above the backdrop: the dark studio
+const Eigen::Vector3f kAlbedo[3] = {kFloorAlbedo, kBackdropAlbedo, kOutsideAlbedo};
 
 inline uint64_t SplitMix(uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;
@@ -31,11 +32,27 @@ inline uint64_t SplitMix(uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Approximately standard normal from four 16-bit uniforms (Irwin–Hall, n = 4).
-inline float Gauss4(uint64_t bits) {
-  const float s = static_cast<float>((bits & 0xFFFF) + ((bits >> 16) & 0xFFFF) + ((bits >> 32) & 0xFFFF) + (bits >> 48));
-  return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
+// 65536 standard normal samples (Box–Muller from a fixed SplitMix stream):
+// sensor noise looks up three of them per pixel with one 64-bit hash of (seed,
+// frame, camera, pixel), so noise is reproducible per frame and camera and costs
+// one hash per pixel.
+const float* GaussTable() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(65536);
+    for (size_t i = 0; i < t.size(); i += 2) {
+      const double u1 = ((SplitMix(i * 2 + 1) >> 11) + 1.0) / 9007199254740993.0;
+      const double u2 = (SplitMix(i * 2 + 2) >> 11) / 9007199254740992.0;
+      const double r = std::sqrt(-2.0 * std::log(u1));
+      t[i] = static_cast<float>(r * std::cos(2 * M_PI * u2));
+      t[i + 1] = static_cast<float>(r * std::sin(2 * M_PI * u2));
+    }
+    return t;
+  }();
+  return table.data();
 }
+
+// Budget of pixels (all cameras) for which the static stage is precomputed.
+constexpr size_t kStageCachePixels = 4u << 20;
 
 // Stage hit of a ray starting inside the backdrop cylinder: floor (z = 0) or
 // cylinder wall; t = kInf when it leaves above the backdrop.
@@ -94,6 +111,11 @@ struct Renderer::CameraData {
   Eigen::Matrix3f world_from_cam;
   float fx, fy, cx, cy, skew;
   std::vector<float> rays;  // with distortion: undistorted normalised (x, y) per pixel
+  // The stage is static: per pixel the shadow-ray origin on it (x, y, z) and its
+  // key-light factor N·L (0 when facing away; < 0 marks "above the backdrop"),
+  // and its albedo index. Empty when over the pixel budget (computed per frame).
+  std::vector<float> stage;     // 4 per pixel
+  std::vector<uint8_t> material;
 };
 
 FrameGeometry::~FrameGeometry() {
@@ -132,6 +154,44 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
       });
     }
     camera_data_.push_back(std::move(d));
+  }
+  size_t pixels = 0;
+  for (const Camera& cam : cameras_) pixels += static_cast<size_t>(cam.width) * cam.height;
+  if (pixels <= kStageCachePixels) {
+    for (size_t c = 0; c < cameras_.size(); ++c) {
+      const Camera& cam = cameras_[c];
+      CameraData& d = *camera_data_[c];
+      d.stage.resize(static_cast<size_t>(cam.width) * cam.height * 4);
+      d.material.resize(static_cast<size_t>(cam.width) * cam.height);
+      tbb::parallel_for(0, cam.height, [&](int y) {
+        for (int x = 0; x < cam.width; ++x) {
+          const size_t i = static_cast<size_t>(y) * cam.width + x;
+          float xn, yn;
+          if (!d.rays.empty()) {
+            xn = d.rays[2 * i];
+            yn = d.rays[2 * i + 1];
+          } else {
+            yn = (y - d.cy) / d.fy;
+            xn = (x - d.cx - d.skew * yn) / d.fx;
+          }
+          const Eigen::Vector3f dir = d.world_from_cam * Eigen::Vector3f(xn, yn, 1.0f);
+          float t;
+          Eigen::Vector3f n, a;
+          StageHit(d.centre, dir, &t, &n, &a);
+          d.material[i] = a == kFloorAlbedo ? 0 : (a == kBackdropAlbedo ? 1 : 2);
+          if (t == kInf) {
+            d.stage[4 * i + 3] = -1;
+            continue;
+          }
+          const Eigen::Vector3f p = d.centre + t * dir;
+          const Eigen::Vector3f so = p + 1e-3f * n;
+          d.stage[4 * i] = so.x();
+          d.stage[4 * i + 1] = so.y();
+          d.stage[4 * i + 2] = so.z();
+          d.stage[4 * i + 3] = std::max(0.0f, n.dot((kKeyLight - p).normalized()));
+        }
+      });
+    }
   }
 }
 
@@ -238,14 +298,18 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
   const float shadow_keep = 1.0f - static_cast<float>(options_.shadow_strength);
   const uint64_t cam_key = SplitMix(frame_key + 0x51ED27ull * static_cast<uint64_t>(camera + 1));
   const float* vn = frame.normals.data();
-  const std::vector<Eigen::Vector3d>& pos = frame.posed.positions;
 
   alignas(64) RTCRayHit16 rh;
   alignas(64) RTCRay16 sr;
   alignas(64) int valid[16];
   alignas(64) int svalid[16];
-  Eigen::Vector3f hit_p[16], hit_n[16], hit_a[16];
+  Eigen::Vector3f hit_a[16];
+  float key_factor[16];
   bool lit_side[16];
+  const bool cached = !cd.stage.empty();
+  const float* gauss = GaussTable();
+  const Eigen::Vector3f sphere_c = 0.5f * (frame.lo + frame.hi);
+  const float sphere_r2 = 0.25f * (frame.hi - frame.lo).squaredNorm() + 1e-4f;
   RTCIntersectContext ctx;
 
   for (int ty = y0; ty < y1; ty += kTile) {
@@ -302,19 +366,21 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         out->mask.ptr<uint8_t>(y)[x] = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID ? 255 : 0;
       }
       if (!shade) continue;
-      // Surface points, normals (facing the camera) and albedo.
+      // Surface points, normals (facing the camera) and albedo; shadow rays for
+      // lit points whose segment to the light can reach the actors.
       bool any_shadow = false;
       for (int l = 0; l < 16; ++l) {
         const int x = tx + (l & 3), y = ty + (l >> 2);
         svalid[l] = 0;
         lit_side[l] = false;
+        key_factor[l] = 0;
         if (x >= w || y >= y1) continue;
         const Eigen::Vector3f o(rh.ray.org_x[l], rh.ray.org_y[l], rh.ray.org_z[l]);
         const Eigen::Vector3f d(rh.ray.dir_x[l], rh.ray.dir_y[l], rh.ray.dir_z[l]);
-        float t;
-        bool actor = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
+        const bool actor = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
+        Eigen::Vector3f so;
         if (actor) {
-          t = rh.ray.tfar[l];
+          const float t = rh.ray.tfar[l];
           const uint32_t f = rh.hit.primID[l];
           const uint32_t a = indices_[3 * f], b = indices_[3 * f + 1], c = indices_[3 * f + 2];
           const float u = rh.hit.u[l], v = rh.hit.v[l], s = 1.0f - u - v;
@@ -322,22 +388,44 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
                               s * vn[3 * a + 1] + u * vn[3 * b + 1] + v * vn[3 * c + 1],
                               s * vn[3 * a + 2] + u * vn[3 * b + 2] + v * vn[3 * c + 2]);
           if (nrm.dot(d) > 0) nrm = -nrm;
-          hit_n[l] = nrm.normalized();
+          nrm.normalize();
           hit_a[l] = Eigen::Vector3f(s * albedo_[3 * a] + u * albedo_[3 * b] + v * albedo_[3 * c],
                                      s * albedo_[3 * a + 1] + u * albedo_[3 * b + 1] + v * albedo_[3 * c + 1],
                                      s * albedo_[3 * a + 2] + u * albedo_[3 * b + 2] + v * albedo_[3 * c + 2]);
-          (void)pos;
+          const Eigen::Vector3f p = o + t * d;
+          const Eigen::Vector3f to_light = kKeyLight - p;
+          const float nl = nrm.dot(to_light);
+          if (nl <= 0) continue;
+          key_factor[l] = nl / to_light.norm();
+          so = p + 1e-3f * nrm;
+        } else if (cached) {
+          const size_t i = static_cast<size_t>(y) * w + x;
+          const float* st = &cd.stage[4 * i];
+          hit_a[l] = kAlbedo[cd.material[i]];
+          if (st[3] <= 0) continue;
+          key_factor[l] = st[3];
+          so = Eigen::Vector3f(st[0], st[1], st[2]);
         } else {
-          StageHit(o, d, &t, &hit_n[l], &hit_a[l]);
+          float t;
+          Eigen::Vector3f nrm;
+          StageHit(o, d, &t, &nrm, &hit_a[l]);
           if (t == kInf) continue;
+          const Eigen::Vector3f p = o + t * d;
+          const Eigen::Vector3f to_light = kKeyLight - p;
+          const float nl = nrm.dot(to_light);
+          if (nl <= 0) continue;
+          key_factor[l] = nl / to_light.norm();
+          so = p + 1e-3f * nrm;
         }
-        hit_p[l] = o + t * d;
-        const Eigen::Vector3f to_light = kKeyLight - hit_p[l];
-        if (hit_n[l].dot(to_light) <= 0) continue;
         lit_side[l] = true;
-        const Eigen::Vector3f so = hit_p[l] + 1e-3f * hit_n[l];
         const Eigen::Vector3f sd = kKeyLight - so;
-        if (!actor && !RayHitsBox(so, sd, 1.0f, frame.lo, frame.hi)) continue;
+        if (!actor) {
+          // Cheap reject first: the segment so → light misses the actors' bounding sphere.
+          const Eigen::Vector3f wc = sphere_c - so;
+          const float along = std::clamp(wc.dot(sd) / sd.squaredNorm(), 0.0f, 1.0f);
+          if ((wc - along * sd).squaredNorm() > sphere_r2) continue;
+          if (!RayHitsBox(so, sd, 1.0f, frame.lo, frame.hi)) continue;
+        }
         sr.org_x[l] = so.x();
         sr.org_y[l] = so.y();
         sr.org_z[l] = so.z();
@@ -362,17 +450,14 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         if (x >= w || y >= y1) continue;
         float light = kAmbient;
         if (lit_side[l]) {
-          const Eigen::Vector3f L = (kKeyLight - hit_p[l]).normalized();
           const float vis = (svalid[l] && sr.tfar[l] < 0) ? shadow_keep : 1.0f;
-          light += kKey * vis * std::max(0.0f, hit_n[l].dot(L));
+          light += kKey * vis * key_factor[l];
         }
-        const Eigen::Vector3f a = hit_a[l] * (light * exposure);
-        const uint64_t k = cam_key ^ (static_cast<uint64_t>(y) * 65536u + static_cast<uint64_t>(x));
-        const uint64_t h0 = SplitMix(k), h1 = SplitMix(k ^ 0xA5A5A5A5ull), h2 = SplitMix(k ^ 0x5A5A5A5A00ull);
+        const float scale = light * exposure;
+        const uint64_t h = SplitMix(cam_key ^ (static_cast<uint64_t>(y) * 65536u + static_cast<uint64_t>(x)));
         uint8_t* px = out->rgb.ptr<uint8_t>(y) + 3 * x;
-        const float noise[3] = {Gauss4(h0), Gauss4(h1), Gauss4(h2)};
         for (int c = 0; c < 3; ++c) {
-          const float val = a[c] + sigma * noise[c];
+          const float val = hit_a[l][c] * scale + sigma * gauss[(h >> (16 * c)) & 0xFFFF];
           px[c] = static_cast<uint8_t>(std::clamp(val + 0.5f, 0.0f, 255.0f));
         }
       }

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <ctime>
 
 #include "core/clock.h"
 #include "simulator/render.h"
@@ -23,7 +24,16 @@ namespace {
 
 struct Figures {
   double fps = 0, baseline_fps = 0;
+  double cpu_ms = 0, baseline_cpu_ms = 0;  // process CPU time per frame (all threads)
 };
+
+// CPU time of the whole process: on a shared, oversubscribed machine wall-clock
+// fps mostly measures the neighbours; CPU-ms per frame says what a frame costs.
+double CpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
 
 Figures Measure(int width, int height, int frames, int baseline_frames, const std::string& motion) {
   SimOptions o;
@@ -38,22 +48,26 @@ Figures Measure(int width, int height, int frames, int baseline_frames, const st
   // Warm up (first-touch allocations, Embree's lazy init).
   (void)(*studio)->Render(1000, true, false);
   Stopwatch sw;
+  double cpu0 = CpuMs();
   for (int i = 0; i < frames; ++i) {
     auto f = (*studio)->Render(i, true, false);
     if (!f.ok()) std::exit(1);
   }
   Figures out;
   out.fps = frames / (sw.ElapsedMs() / 1000.0);
+  out.cpu_ms = (CpuMs() - cpu0) / frames;
 
   auto scene = Scene::Create(o);
   Renderer baseline(**scene, (*studio)->cameras(), o);
   sw.Reset();
+  cpu0 = CpuMs();
   RenderedView view;
   for (int i = 0; i < baseline_frames; ++i) {
     auto frame = baseline.Build(i, (*scene)->Pose(i / o.frame_rate));
     for (int c = 0; c < (*studio)->num_cameras(); ++c) baseline.RenderViewSingleRay(*frame, c, &view);
   }
   out.baseline_fps = baseline_frames / (sw.ElapsedMs() / 1000.0);
+  out.baseline_cpu_ms = (CpuMs() - cpu0) / baseline_frames;
   return out;
 }
 
@@ -68,11 +82,15 @@ int main(int argc, char** argv) {
   }
   std::printf("studio rendering, motion %s, 8 cameras, shading + shadow rays + noise, BVH rebuilt per frame\n",
               motion.c_str());
-  std::printf("%-11s %12s %18s %8s\n", "resolution", "fps (ours)", "fps (single-ray)", "ratio");
+  std::printf("%-11s %12s %18s %8s   %14s %20s %8s\n", "resolution", "fps (ours)", "fps (single-ray)", "ratio",
+              "CPU ms (ours)", "CPU ms (single-ray)", "ratio");
   for (auto [w, h, n, nb] : {std::tuple{640, 480, frames, std::max(2, frames / 10)},
                              std::tuple{1920, 1080, std::max(4, frames / 5), 2}}) {
     const Figures f = Measure(w, h, n, nb, motion);
-    std::printf("%4dx%-6d %12.1f %18.2f %7.1fx\n", w, h, f.fps, f.baseline_fps, f.fps / f.baseline_fps);
+    std::printf("%4dx%-6d %12.1f %18.2f %7.1fx   %14.1f %20.1f %7.1fx\n", w, h, f.fps, f.baseline_fps,
+                f.fps / f.baseline_fps, f.cpu_ms, f.baseline_cpu_ms, f.baseline_cpu_ms / f.cpu_ms);
   }
+  std::printf("(fps = wall clock on this machine now; CPU ms = all threads' CPU time per frame: on N idle cores\n"
+              " the packet renderer reaches about N * 1000 / CPU-ms fps)\n");
   return 0;
 }
