@@ -186,11 +186,43 @@ Ring RemoveCollinear(const Ring& in) {
   return out;
 }
 
-Ring Simplify(const Ring& raw, double tol) {
+// Which image border lines (bit mask) a crack midpoint lies on.
+int BorderSides(const Eigen::Vector2d& p, int width, int height) {
+  int m = 0;
+  if (p.x() == -0.5) m |= 1;
+  if (p.x() == width - 0.5) m |= 2;
+  if (p.y() == -0.5) m |= 4;
+  if (p.y() == height - 0.5) m |= 8;
+  return m;
+}
+
+Ring Simplify(const Ring& raw, double tol, int width, int height) {
   if (raw.size() <= 3) return raw;
   Ring base = RemoveCollinear(raw);
   if (tol <= 0.0 || base.size() <= 3) return base;
   const size_t n = base.size();
+  // Border runs must stay exactly on the border (EPVH recognises and pushes
+  // them out): anchor every point where the run starts, ends or turns a corner.
+  std::vector<size_t> anchors;
+  {
+    std::vector<int> side(n);
+    for (size_t i = 0; i < n; ++i) side[i] = BorderSides(base[i], width, height);
+    for (size_t i = 0; i < n; ++i) {
+      if (side[i] && (side[(i + n - 1) % n] != side[i] || side[(i + 1) % n] != side[i])) anchors.push_back(i);
+    }
+  }
+  if (anchors.size() >= 2) {
+    std::vector<uint8_t> keep(n, 0);
+    for (size_t a : anchors) keep[a] = 1;
+    for (size_t k = 0; k < anchors.size(); ++k) {
+      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol * tol, keep);
+    }
+    Ring out;
+    for (size_t i = 0; i < n; ++i) {
+      if (keep[i]) out.push_back(base[i]);
+    }
+    return out.size() >= 3 ? out : base;
+  }
   // Anchor the closed ring at point 0 and the point farthest from it.
   size_t far = 0;
   double far_d = -1;
@@ -374,7 +406,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
       ring_owner.push_back({p, h + 1});
     }
   }
-  for (auto& r : refs) r.ring = Simplify(r.raw->points, r.tol);
+  for (auto& r : refs) r.ring = Simplify(r.raw->points, r.tol, mask.width, mask.height);
   for (int round = 0; round < 8; ++round) {
     std::vector<const Ring*> ptrs;
     for (auto& r : refs) ptrs.push_back(&r.ring);
@@ -385,7 +417,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
       any = true;
       ++result.summary.refined_rings;
       refs[i].tol = round >= 6 ? 0.0 : refs[i].tol * 0.5;
-      refs[i].ring = Simplify(refs[i].raw->points, refs[i].tol);
+      refs[i].ring = Simplify(refs[i].raw->points, refs[i].tol, mask.width, mask.height);
     }
     if (!any) break;
   }

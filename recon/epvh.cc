@@ -350,6 +350,19 @@ class Hull {
     return faces_[a].prev == c ? faces_[a].convex_start : faces_[c].convex_start;
   }
   int32_t FindOrAdd(Key key, const Eigen::Vector3d& x, bool& created);
+  std::string Describe(Key k) const {
+    std::ostringstream os;
+    for (uint32_t g : KeyGens(k)) os << g << "(c" << faces_[g].cam << ") ";
+    return os.str();
+  }
+  void DebugConflict(const char* what, int32_t v, int q, Key found) const {
+    auto log = Log("recon");
+    if (!log->should_log(spdlog::level::trace)) return;
+    const Vertex& V = verts_[v];
+    const Key vk = MakeKey(V.gens[0], V.gens[1], V.gens[2]);
+    log->trace("conflict {}: from {} slot {} (excl {}) found {}; linked {}", what, Describe(vk), q, V.gens[q],
+               Describe(found), V.nbr[q] >= 0 ? Describe(MakeKey(verts_[V.nbr[q]].gens[0], verts_[V.nbr[q]].gens[1], verts_[V.nbr[q]].gens[2])) : std::string("-"));
+  }
 
   const std::vector<EpvhView>& views_;
   const EpvhOptions& opt_;
@@ -420,6 +433,22 @@ void Hull::Prepare() {
         }
         if (distorted) {
           for (auto& p : ring) p = view.camera.UndistortPixel(p);
+        }
+        if (opt_.jitter_px > 0) {
+          // Simulation of simplicity, geometrically: contour vertices sit on a
+          // lattice (crack midpoints), so rays of different cameras meet exactly
+          // more often than chance (e.g. coplanar centres, points on an epipolar
+          // line). A deterministic sub-micro-pixel offset per vertex removes
+          // those coincidences without visible change.
+          for (size_t k = 0; k < ring.size(); ++k) {
+            uint64_t h = (uint64_t(c) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(faces_.size() + k) * 0xBF58476D1CE4E5B9ull);
+            h ^= h >> 31;
+            h *= 0x94D049BB133111EBull;
+            h ^= h >> 29;
+            const double jx = (double(h & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * opt_.jitter_px;
+            const double jy = (double((h >> 20) & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * opt_.jitter_px;
+            ring[k] += Eigen::Vector2d(jx, jy);
+          }
         }
         // Push border runs outwards: b1, b1', ..., bk', bk (see header).
         Ring out;
@@ -688,7 +717,16 @@ void Hull::ViewingEdges() {
   }
   if (s_.viewing_edges > 0) {
     const Eigen::Vector3d c = 0.5 * (box_lo_ + box_hi_);
-    const Eigen::Vector3d h = 0.5 * opt_.walk_bound_scale * (box_hi_ - box_lo_) + Eigen::Vector3d::Constant(1e-9);
+    // The viewing edges do not bound the hull (triple points can lie outside
+    // their box, and a small fragment may have a single viewing edge), so the
+    // bound is generous: the scaled box, and at least the rig's extent.
+    double rig = 0;
+    for (const Cam& cam : cams_) {
+      if (cam.used) rig = std::max(rig, (cam.C - c).cwiseAbs().maxCoeff());
+    }
+    const Eigen::Vector3d h = (0.5 * opt_.walk_bound_scale * (box_hi_ - box_lo_))
+                                  .cwiseMax(Eigen::Vector3d::Constant(rig))
+                                  .cwiseMax(Eigen::Vector3d::Constant(1e-9));
     box_lo_ = c - h;
     box_hi_ = c + h;
   }
@@ -826,7 +864,10 @@ void Hull::Walks() {
         // Already linked by the walk from the other end in this round.
         if (r.ok && verts_[t.v].nbr[t.q] >= 0) {
           const auto it = index_.find(r.key);
-          if (it == index_.end() || it->second != verts_[t.v].nbr[t.q]) ++s_.walk_conflicts;
+          if (it == index_.end() || it->second != verts_[t.v].nbr[t.q]) {
+            ++s_.walk_conflicts;
+            DebugConflict("reverse-walk", t.v, t.q, r.key);
+          }
         }
         continue;
       }
@@ -856,6 +897,7 @@ void Hull::Walks() {
       if (verts_[w].nbr[qw] != -1) {
         if (verts_[w].nbr[qw] != t.v) {
           ++s_.walk_conflicts;
+          DebugConflict("target-slot-taken", t.v, t.q, r.key);
           verts_[t.v].nbr[t.q] = kFailed;
         } else {
           verts_[t.v].nbr[t.q] = w;

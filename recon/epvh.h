@@ -40,6 +40,9 @@ struct EpvhOptions {
   // Contour edges with both ends within this distance of the image border lie
   // on the border (objects cut by the border).
   double border_tolerance_px = 1e-3;
+  // Deterministic per-vertex offset (pixels) that breaks exact coincidences
+  // of lattice-aligned contour points; 0 disables it.
+  double jitter_px = 1e-4;
   // Border edges are pushed outwards by this multiple of max(width, height).
   double border_margin = 1.0;
   // A view whose silhouette is empty constrains nothing (the object left its

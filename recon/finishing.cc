@@ -1,0 +1,183 @@
+#include "recon/finishing.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "core/clock.h"
+
+namespace hullcast::recon {
+
+Status ColourOptions::Validate() const {
+  if (!(offset_ratio >= 0 && offset_ratio < 0.1)) return InvalidArgumentError("offset_ratio must be in [0, 0.1)");
+  if (!(cos_min >= -1 && cos_min < 1)) return InvalidArgumentError("cos_min must be in [-1, 1)");
+  return Status::Ok();
+}
+
+namespace {
+
+// RAII for the Embree device and scene.
+struct EmbreeScene {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  ~EmbreeScene() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+bool Sample(const cv::Mat& img, const Eigen::Vector2d& p, std::array<float, 3>& rgb) {
+  const double x = p.x(), y = p.y();
+  if (x < 0 || y < 0 || x > img.cols - 1 || y > img.rows - 1) return false;
+  const int x0 = std::min(int(x), img.cols - 2 < 0 ? 0 : img.cols - 2);
+  const int y0 = std::min(int(y), img.rows - 2 < 0 ? 0 : img.rows - 2);
+  const int x1 = std::min(x0 + 1, img.cols - 1), y1 = std::min(y0 + 1, img.rows - 1);
+  const double fx = x - x0, fy = y - y0;
+  const int ch = img.channels();
+  for (int c = 0; c < 3; ++c) {
+    const int k = ch == 1 ? 0 : 2 - c;  // BGR → RGB
+    auto at = [&](int yy, int xx) { return double(img.ptr<uint8_t>(yy)[xx * ch + k]); };
+    rgb[c] = float((1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x1)) + fy * ((1 - fx) * at(y1, x0) + fx * at(y1, x1)));
+  }
+  return true;
+}
+
+}  // namespace
+
+Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camera>& cameras,
+                                     const std::vector<cv::Mat>& images, const ColourOptions& options) {
+  HC_RETURN_IF_ERROR(options.Validate());
+  if (cameras.size() != images.size()) return InvalidArgumentError("ColourVertices: cameras and images differ in number");
+  for (size_t i = 0; i < images.size(); ++i) {
+    const cv::Mat& im = images[i];
+    if (im.empty() || im.depth() != CV_8U || (im.channels() != 1 && im.channels() != 3)) {
+      return InvalidArgumentError("ColourVertices: image " + std::to_string(i) + " is not 8-bit mono or BGR");
+    }
+    if (im.cols != cameras[i].width || im.rows != cameras[i].height) {
+      return InvalidArgumentError("ColourVertices: image " + std::to_string(i) + " does not match its camera size");
+    }
+  }
+  Stopwatch watch;
+  ColourSummary s;
+  s.vertices = mesh.num_vertices();
+  mesh.colors.assign(mesh.num_vertices(), options.unseen_colour);
+  if (mesh.num_vertices() == 0 || mesh.num_faces() == 0) {
+    s.unseen = s.vertices;
+    s.ms = watch.ElapsedMs();
+    return s;
+  }
+  mesh.ComputeVertexNormals();
+
+  EmbreeScene es;
+  es.device = rtcNewDevice(nullptr);
+  if (!es.device) return InternalError("Embree: rtcNewDevice failed");
+  es.scene = rtcNewScene(es.device);
+  RTCGeometry geom = rtcNewGeometry(es.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), mesh.num_vertices()));
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(unsigned), mesh.num_faces()));
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (size_t i = 0; i < mesh.num_vertices(); ++i) {
+    const auto& p = mesh.positions[i];
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+    for (int k = 0; k < 3; ++k) vb[3 * i + k] = float(p[k]);
+  }
+  for (size_t f = 0; f < mesh.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) ib[3 * f + k] = mesh.faces[f][k].value;
+  }
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(es.scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(es.scene);
+  const double offset = options.offset_ratio * (hi - lo).norm();
+
+  std::vector<Eigen::Vector3d> centres;
+  for (const Camera& c : cameras) centres.push_back(c.Center());
+  std::atomic<size_t> rays{0}, occluded{0}, seen_total{0}, coloured{0};
+  auto colour_vertex = [&](size_t v) {
+    const Eigen::Vector3d& x = mesh.positions[v];
+    const Eigen::Vector3d& n = mesh.normals[v];
+    std::vector<std::array<float, 3>> samples;
+    size_t local_rays = 0, local_occ = 0;
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      const Eigen::Vector3d to = centres[c] - x;
+      const double dist = to.norm();
+      if (!(dist > 0) || n.dot(to) <= options.cos_min * dist) continue;
+      const auto px = cameras[c].Project(x);
+      if (!px || !cameras[c].InImage(*px)) continue;
+      const Eigen::Vector3d org = x + offset * n;
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      RTCRay ray;
+      ray.org_x = float(org.x());
+      ray.org_y = float(org.y());
+      ray.org_z = float(org.z());
+      const Eigen::Vector3d d = (centres[c] - org).normalized();
+      ray.dir_x = float(d.x());
+      ray.dir_y = float(d.y());
+      ray.dir_z = float(d.z());
+      ray.tnear = 0.0f;
+      ray.tfar = float((centres[c] - org).norm());
+      ray.mask = 0xFFFFFFFFu;
+      ray.flags = 0;
+      ray.time = 0;
+      ray.id = 0;
+      rtcOccluded1(es.scene, &ctx, &ray);
+      ++local_rays;
+      if (ray.tfar < 0) {
+        ++local_occ;
+        continue;
+      }
+      // Sample a little inside the surface: hull vertices on a view's rim
+      // project onto the silhouette edge, where bilinear samples mix in the
+      // background; 1.5 pixel footprints inwards lands on the object.
+      const double footprint = (cameras[c].cam_from_world * x).z() / cameras[c].K(0, 0);
+      const auto inner = cameras[c].Project(x - 1.5 * footprint * n);
+      std::array<float, 3> rgb;
+      if (inner && Sample(images[c], *inner, rgb)) samples.push_back(rgb);
+    }
+    rays += local_rays;
+    occluded += local_occ;
+    if (samples.empty()) return;
+    ++coloured;
+    seen_total += samples.size();
+    Rgb8 out;
+    for (int k = 0; k < 3; ++k) {
+      std::vector<float> ch;
+      ch.reserve(samples.size());
+      for (const auto& sm : samples) ch.push_back(sm[k]);
+      const size_t mid = ch.size() / 2;
+      std::nth_element(ch.begin(), ch.begin() + mid, ch.end());
+      float m = ch[mid];
+      if (ch.size() % 2 == 0) {
+        const float lower = *std::max_element(ch.begin(), ch.begin() + mid);
+        m = 0.5f * (m + lower);
+      }
+      out[k] = uint8_t(std::clamp(std::lround(m), 0L, 255L));
+    }
+    mesh.colors[v] = out;
+  };
+  if (options.parallel) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.num_vertices(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t v = r.begin(); v != r.end(); ++v) colour_vertex(v);
+    });
+  } else {
+    for (size_t v = 0; v < mesh.num_vertices(); ++v) colour_vertex(v);
+  }
+  s.rays = rays;
+  s.occluded = occluded;
+  s.coloured = coloured;
+  s.unseen = s.vertices - s.coloured;
+  s.mean_views = s.coloured ? double(seen_total) / s.coloured : 0.0;
+  s.ms = watch.ElapsedMs();
+  return s;
+}
+
+}  // namespace hullcast::recon

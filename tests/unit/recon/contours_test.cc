@@ -1,0 +1,154 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "recon/contours.h"
+
+namespace hullcast::recon {
+namespace {
+
+TEST(Contours, SquareGivesCrackMidpointPolygon) {
+  cv::Mat m(20, 30, CV_8U, cv::Scalar(0));
+  m(cv::Rect(5, 4, 10, 6)).setTo(255);  // x 5..14, y 4..9
+  ContourOptions exact;
+  exact.simplify_tolerance_px = 0;
+  auto c = ExtractContours(m, exact);
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->silhouette.size(), 1u);
+  const PolygonWithHoles& p = c->silhouette[0];
+  EXPECT_TRUE(p.holes.empty());
+  EXPECT_GT(SignedArea(p.outer), 0);
+  // Midpoints of the boundary cracks: an octagon whose straight sides lie on the
+  // pixel edges and whose corners are cut by half a pixel.
+  EXPECT_EQ(p.outer.size(), 8u);
+  EXPECT_NEAR(p.Area(), 10.0 * 6.0 - 4 * 0.125, 1e-12);
+  for (const auto& v : p.outer) {
+    EXPECT_GE(v.x(), 4.5);
+    EXPECT_LE(v.x(), 14.5);
+    EXPECT_GE(v.y(), 3.5);
+    EXPECT_LE(v.y(), 9.5);
+  }
+  EXPECT_EQ(c->summary.border_edges, 0u);
+  // With the default 0.5 px tolerance vertices are a subset of the midpoints
+  // within 0.5 px of the boundary: the area is off by at most half the perimeter.
+  auto d = ExtractContours(m);
+  ASSERT_TRUE(d.ok());
+  EXPECT_LE(d->summary.vertices, 8u);
+  EXPECT_NEAR(d->silhouette[0].Area(), 60.0, 0.5 * 32);
+}
+
+TEST(Contours, HolesAreNegativeAndBelongToTheirComponent) {
+  cv::Mat m(40, 60, CV_8U, cv::Scalar(0));
+  cv::rectangle(m, cv::Rect(2, 2, 20, 20), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(m, cv::Rect(8, 8, 6, 6), cv::Scalar(0), cv::FILLED);     // hole
+  cv::circle(m, cv::Point(45, 20), 8, cv::Scalar(255), cv::FILLED);     // second object
+  auto c = ExtractContours(m);
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->silhouette.size(), 2u);
+  size_t holes = 0;
+  for (const auto& p : c->silhouette) {
+    EXPECT_GT(SignedArea(p.outer), 0);
+    for (const auto& h : p.holes) {
+      EXPECT_LT(SignedArea(h), 0);
+      EXPECT_TRUE(Contains(PolygonWithHoles{p.outer, {}}, h[0]));
+    }
+    holes += p.holes.size();
+  }
+  EXPECT_EQ(holes, 1u);
+  EXPECT_EQ(c->summary.holes, 1u);
+  // Pixel-centre membership reproduces the mask away from simplified corners.
+  size_t agree = 0, total = 0;
+  for (int y = 0; y < m.rows; ++y) {
+    for (int x = 0; x < m.cols; ++x) {
+      agree += Contains(c->silhouette, Eigen::Vector2d(x, y)) == (m.at<uint8_t>(y, x) > 127);
+      ++total;
+    }
+  }
+  EXPECT_GE(double(agree) / total, 0.995);
+}
+
+TEST(Contours, SmallComponentsAndHolesAreRemoved) {
+  cv::Mat m(40, 40, CV_8U, cv::Scalar(0));
+  cv::rectangle(m, cv::Rect(5, 5, 25, 25), cv::Scalar(255), cv::FILLED);
+  m.at<uint8_t>(15, 15) = 0;  // 1-pixel hole
+  m.at<uint8_t>(36, 36) = 255;  // 1-pixel speck
+  ContourOptions opt;
+  opt.min_component_area_px = 4;
+  opt.min_hole_area_px = 4;
+  auto c = ExtractContours(m, opt);
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->silhouette.size(), 1u);
+  EXPECT_TRUE(c->silhouette[0].holes.empty());
+  EXPECT_EQ(c->summary.dropped_components, 1u);
+  EXPECT_EQ(c->summary.dropped_holes, 1u);
+  auto all = ExtractContours(m);
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all->silhouette.size(), 2u);
+  EXPECT_EQ(all->summary.holes, 1u);
+}
+
+TEST(Contours, BorderEdgesAreMarked) {
+  cv::Mat m(30, 30, CV_8U, cv::Scalar(0));
+  cv::rectangle(m, cv::Rect(0, 10, 12, 8), cv::Scalar(255), cv::FILLED);  // touches x = -0.5
+  auto c = ExtractContours(m);
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->silhouette.size(), 1u);
+  const Ring& r = c->silhouette[0].outer;
+  const std::vector<bool> border = BorderEdges(r, 30, 30);
+  size_t n = 0;
+  for (size_t i = 0; i < r.size(); ++i) {
+    if (!border[i]) continue;
+    ++n;
+    EXPECT_NEAR(r[i].x(), -0.5, 1e-9);
+    EXPECT_NEAR(r[(i + 1) % r.size()].x(), -0.5, 1e-9);
+  }
+  EXPECT_EQ(n, 1u);
+  EXPECT_EQ(c->summary.border_edges, 1u);
+}
+
+TEST(Contours, SimplificationToleranceBoundsTheError) {
+  cv::Mat m(200, 200, CV_8U, cv::Scalar(0));
+  cv::circle(m, cv::Point(100, 100), 70, cv::Scalar(255), cv::FILLED);
+  ContourOptions fine;
+  fine.simplify_tolerance_px = 0;
+  ContourOptions coarse;
+  coarse.simplify_tolerance_px = 2.0;
+  auto a = ExtractContours(m, fine), b = ExtractContours(m), d = ExtractContours(m, coarse);
+  ASSERT_TRUE(a.ok() && b.ok() && d.ok());
+  EXPECT_GT(a->summary.vertices, b->summary.vertices);
+  EXPECT_GT(b->summary.vertices, d->summary.vertices);
+  // Every raw point lies within the tolerance of the simplified ring.
+  const Ring& raw = a->silhouette[0].outer;
+  const Ring& s = b->silhouette[0].outer;
+  for (const auto& p : raw) {
+    double best = 1e9;
+    for (size_t i = 0; i < s.size(); ++i) {
+      const Eigen::Vector2d u = s[i], v = s[(i + 1) % s.size()];
+      const double t = std::clamp((p - u).dot(v - u) / (v - u).squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (u + t * (v - u) - p).norm());
+    }
+    EXPECT_LE(best, 0.5 + 1e-9);
+  }
+  EXPECT_NEAR(b->silhouette[0].Area(), double(cv::countNonZero(m)), 0.5 * 2 * M_PI * 70);
+}
+
+TEST(Contours, RejectsBadInput) {
+  EXPECT_FALSE(ExtractContours(cv::Mat()).ok());
+  ContourOptions opt;
+  opt.simplify_tolerance_px = -1;
+  EXPECT_FALSE(opt.Validate().ok());
+  cv::Mat f(4, 4, CV_32F, cv::Scalar(0));
+  EXPECT_FALSE(ExtractContours(f).ok());
+  cv::Mat empty(10, 10, CV_8U, cv::Scalar(0));
+  auto c = ExtractContours(empty);
+  ASSERT_TRUE(c.ok());
+  EXPECT_TRUE(c->silhouette.empty());
+  cv::Mat full(10, 10, CV_8U, cv::Scalar(255));
+  auto g = ExtractContours(full);
+  ASSERT_TRUE(g.ok());
+  ASSERT_EQ(g->silhouette.size(), 1u);
+  EXPECT_EQ(g->summary.border_edges, g->silhouette[0].outer.size());
+}
+
+}  // namespace
+}  // namespace hullcast::recon

@@ -1,0 +1,165 @@
+// EPVH on synthetic scenes with known answers: the hull contains the object,
+// agrees in volume with voxel carving, is identical serial and parallel, and
+// handles empty views and objects cut by the image border.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/mesh.h"
+#include "recon/contours.h"
+#include "recon/epvh.h"
+#include "tests/unit/recon/recon_test_support.h"
+#include "tests/unit/recon/synthetic_scenes.h"
+#include "tests/unit/recon/voxel_carving.h"
+
+namespace hullcast::recon {
+namespace {
+
+using testing::Shape;
+using testing::Solid;
+
+struct Scene {
+  std::vector<Camera> cameras;
+  std::vector<cv::Mat> masks;
+  std::vector<EpvhView> views;
+};
+
+Scene Render(const Shape& shape, std::vector<Camera> cams) {
+  Scene s;
+  s.cameras = std::move(cams);
+  for (const Camera& c : s.cameras) {
+    s.masks.push_back(testing::RenderMask(shape, c));
+    auto contours = ExtractContours(s.masks.back());
+    EXPECT_TRUE(contours.ok());
+    s.views.push_back({c, contours->silhouette});
+  }
+  return s;
+}
+
+Shape Sphere(double r) {
+  Solid s;
+  s.radii = Eigen::Vector3d::Constant(r);
+  return {s};
+}
+
+TEST(Epvh, SphereHullContainsTheSphereAndMatchesVoxelCarving) {
+  const Scene scene = Render(Sphere(0.5), testing::RingRig(8, 3.0, 30, 300, 320, 240));
+  auto r = ComputeEpvh(scene.views);
+  ASSERT_TRUE(r.ok());
+  const TriangleMesh& mesh = r->mesh;
+  const TopologyReport topo = AnalyzeTopology(mesh);
+  EXPECT_TRUE(topo.closed && topo.manifold && topo.oriented) << topo.ToString();
+  EXPECT_EQ(topo.components, 1u);
+  EXPECT_EQ(topo.euler_characteristic, 2);
+  EXPECT_EQ(r->summary.closed, topo.closed);
+  const double v = mesh.SignedVolume();
+  const double sphere = 4.0 / 3.0 * M_PI * 0.125;
+  EXPECT_GT(v, sphere);        // a visual hull contains the object
+  EXPECT_LT(v, 1.35 * sphere);  // 8 views bound it tightly
+  // Voxel carving of the same masks: volumes agree within one voxel shell.
+  const Eigen::Vector3d lo = Eigen::Vector3d::Constant(-0.8), hi = Eigen::Vector3d::Constant(0.8);
+  const testing::VoxelGrid g = testing::CarveVoxels(scene.cameras, scene.masks, lo, hi, 128);
+  const double h = 1.6 / 128;
+  EXPECT_NEAR(v, g.volume(), mesh.SurfaceArea() * h) << "voxel volume " << g.volume();
+  // Silhouette consistency.
+  for (size_t i = 0; i < scene.cameras.size(); ++i) {
+    const auto score = testing::ScoreAgainstMask(testing::RasterizeMesh(mesh, scene.cameras[i]), scene.masks[i]);
+    EXPECT_GE(score.iou, 0.98) << i;
+    EXPECT_GE(score.precision, 0.99) << i;
+  }
+}
+
+TEST(Epvh, SerialAndParallelGiveTheSameMesh) {
+  const Scene scene = Render(testing::BlobbyFigure(), testing::RingRig(10, 4.0, 20, 400, 320, 320));
+  EpvhOptions serial;
+  serial.parallel = false;
+  auto a = ComputeEpvh(scene.views, serial);
+  auto b = ComputeEpvh(scene.views);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->mesh.positions.size(), b->mesh.positions.size());
+  ASSERT_EQ(a->mesh.faces.size(), b->mesh.faces.size());
+  for (size_t i = 0; i < a->mesh.faces.size(); ++i) EXPECT_EQ(a->mesh.faces[i], b->mesh.faces[i]);
+  for (size_t i = 0; i < a->mesh.positions.size(); ++i) EXPECT_EQ(a->mesh.positions[i], b->mesh.positions[i]);
+  EXPECT_TRUE(a->summary.closed && a->summary.manifold);
+}
+
+TEST(Epvh, EmptyViewIsSkippedAndCounted) {
+  Scene scene = Render(Sphere(0.4), testing::RingRig(6, 3.0, 25, 250, 200, 200));
+  auto full = ComputeEpvh(scene.views);
+  std::vector<EpvhView> without(scene.views.begin() + 1, scene.views.end());
+  auto fewer = ComputeEpvh(without);
+  scene.views[0].silhouette.clear();
+  auto blind = ComputeEpvh(scene.views);
+  ASSERT_TRUE(full.ok() && fewer.ok() && blind.ok());
+  EXPECT_EQ(blind->summary.empty_views, 1u);
+  EXPECT_FALSE(blind->summary.warnings.empty());
+  // Same hull as without the view (up to the sub-micro-pixel jitter, which
+  // depends on the view's index).
+  EXPECT_NEAR(double(blind->mesh.num_faces()), double(fewer->mesh.num_faces()), 0.02 * fewer->mesh.num_faces());
+  EXPECT_NEAR(blind->mesh.SignedVolume(), fewer->mesh.SignedVolume(), 1e-6 * fewer->mesh.SignedVolume());
+  EXPECT_GE(blind->mesh.SignedVolume(), full->mesh.SignedVolume() - 1e-12);
+  // Without skipping, an empty silhouette empties the hull (its cone is empty).
+  EpvhOptions strict;
+  strict.skip_empty_views = false;
+  auto empty = ComputeEpvh(scene.views, strict);
+  ASSERT_TRUE(empty.ok());
+  EXPECT_EQ(empty->mesh.num_faces(), 0u);
+}
+
+TEST(Epvh, NoSilhouettesGiveAnEmptyMeshNotAnError) {
+  std::vector<EpvhView> views;
+  for (const Camera& c : testing::RingRig(4, 3, 20, 200, 100, 100)) views.push_back({c, {}});
+  auto r = ComputeEpvh(views);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->mesh.num_faces(), 0u);
+  EXPECT_FALSE(r->summary.warnings.empty());
+  auto none = ComputeEpvh({});
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->mesh.num_faces(), 0u);
+}
+
+TEST(Epvh, ObjectCutByTheBorderCreatesNoBorderFaces) {
+  std::vector<Camera> cams = testing::RingRig(8, 3.0, 30, 260, 240, 240);
+  // A zoomed-in camera that sees the object cut by its left and top borders.
+  Camera zoom = testing::LookAtCamera({0, -3, 0.5}, {0.25, 0, 0.3}, 700, 240, 240);
+  cams.push_back(zoom);
+  const Scene scene = Render(testing::BlobbyFigure(), cams);
+  auto contours = ExtractContours(scene.masks.back());
+  ASSERT_TRUE(contours.ok());
+  ASSERT_GT(contours->summary.border_edges, 0u);
+  auto r = ComputeEpvh(scene.views);
+  ASSERT_TRUE(r.ok());
+  EXPECT_GT(r->summary.border_edges, 0u);
+  const TopologyReport topo = AnalyzeTopology(r->mesh);
+  EXPECT_TRUE(topo.closed && topo.manifold) << topo.ToString();
+  // No face lies on the zoomed view's border: the hull continues past it
+  // (vertices project outside that image, constrained by the other views) but
+  // never reaches the pushed-out faces (a margin of max(width, height) away).
+  size_t outside = 0;
+  for (const auto& p : r->mesh.positions) {
+    const auto px = zoom.Project(p);
+    ASSERT_TRUE(px.has_value());
+    outside += !zoom.InImage(*px);
+    EXPECT_GT(px->x(), -0.5 - 120);
+    EXPECT_GT(px->y(), -0.5 - 120);
+  }
+  EXPECT_GT(outside, 0u);
+  // Adding the cut view only removes volume.
+  std::vector<EpvhView> without(scene.views.begin(), scene.views.end() - 1);
+  auto base = ComputeEpvh(without);
+  ASSERT_TRUE(base.ok());
+  EXPECT_LE(r->mesh.SignedVolume(), base->mesh.SignedVolume() * (1 + 1e-9));
+}
+
+TEST(Epvh, RejectsInvalidOptionsAndCameras) {
+  EpvhOptions o;
+  EXPECT_TRUE(o.Validate().ok());
+  o.grid_cell_px = 0;
+  EXPECT_FALSE(o.Validate().ok());
+  EXPECT_FALSE(ComputeEpvh({}, o).ok());
+  Camera bad;
+  EXPECT_FALSE(ComputeEpvh({{bad, {}}}).ok());
+}
+
+}  // namespace
+}  // namespace hullcast::recon

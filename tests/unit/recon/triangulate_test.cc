@@ -1,0 +1,92 @@
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/polygon.h"
+#include "recon/triangulate.h"
+
+namespace hullcast::recon {
+namespace {
+
+double TriangleArea(const std::vector<Eigen::Vector2d>& pts, const std::array<int, 3>& t) {
+  const auto &a = pts[t[0]], &b = pts[t[1]], &c = pts[t[2]];
+  return 0.5 * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x());
+}
+
+void CheckTriangulation(const std::vector<std::vector<Eigen::Vector2d>>& rings) {
+  std::vector<Eigen::Vector2d> pts;
+  double area = 0;
+  size_t n = 0;
+  for (const auto& r : rings) {
+    pts.insert(pts.end(), r.begin(), r.end());
+    area += SignedArea(r);
+    n += r.size();
+  }
+  TriangulationStats stats;
+  const auto tris = TriangulatePolygon(rings, &stats);
+  EXPECT_EQ(tris.size(), n - 2 + 2 * (rings.size() - 1));
+  double sum = 0;
+  for (const auto& t : tris) {
+    const double a = TriangleArea(pts, t);
+    EXPECT_GE(a, -1e-12);
+    sum += a;
+  }
+  EXPECT_NEAR(sum, area, 1e-9 * std::abs(area));
+  EXPECT_EQ(stats.forced_ears, 0u);
+}
+
+TEST(Triangulate, NonConvexPolygon) {
+  // A comb: non-convex, many reflex vertices.
+  std::vector<Eigen::Vector2d> comb;
+  for (int i = 0; i < 6; ++i) {
+    comb.emplace_back(2 * i, 0);
+    comb.emplace_back(2 * i + 1, 0);
+    comb.emplace_back(2 * i + 1, 5);
+    comb.emplace_back(2 * i + 1.5, 5);
+  }
+  std::vector<Eigen::Vector2d> ring;
+  ring.emplace_back(0, 0);
+  for (int i = 0; i < 6; ++i) {
+    ring.emplace_back(2 * i + 1, 0);
+    ring.emplace_back(2 * i + 1, 4);
+    ring.emplace_back(2 * i + 2, 4);
+    ring.emplace_back(2 * i + 2, 0);
+  }
+  ring.emplace_back(13, 0);
+  ring.emplace_back(13, 6);
+  ring.emplace_back(0, 6);
+  ASSERT_GT(SignedArea(ring), 0);
+  CheckTriangulation({ring});
+}
+
+TEST(Triangulate, PolygonWithHoles) {
+  std::vector<Eigen::Vector2d> outer{{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  std::vector<Eigen::Vector2d> h1{{2, 2}, {2, 4}, {4, 4}, {4, 2}};
+  std::vector<Eigen::Vector2d> h2{{6, 6}, {6, 8}, {8, 8}, {8, 6}};
+  std::vector<Eigen::Vector2d> h3{{6, 2}, {5, 4}, {8, 3}};
+  ASSERT_LT(SignedArea(h1), 0);
+  ASSERT_LT(SignedArea(h3), 0);
+  CheckTriangulation({outer, h1, h2, h3});
+}
+
+TEST(Triangulate, RandomStarPolygons) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int it = 0; it < 200; ++it) {
+    const int n = 8 + int(u(rng) * 60);
+    std::vector<Eigen::Vector2d> ring;
+    for (int i = 0; i < n; ++i) {
+      const double a = 2 * M_PI * (i + 0.8 * u(rng)) / n;
+      const double r = 1 + 4 * u(rng);
+      ring.emplace_back(r * std::cos(a), r * std::sin(a));
+    }
+    std::vector<Eigen::Vector2d> hole;
+    for (int i = 5; i >= 0; --i) hole.emplace_back(0.5 * std::cos(i * M_PI / 3), 0.5 * std::sin(i * M_PI / 3));
+    CheckTriangulation({ring});
+    CheckTriangulation({ring, hole});
+  }
+}
+
+}  // namespace
+}  // namespace hullcast::recon
