@@ -1,0 +1,7 @@
+# Acceptance 4 of issue 4: the live recon pipeline (assembler -> 2 workers ->
+# sequencer) on loopback with simulated views.
+if(TARGET hullcast_simulator AND TARGET hullcast_recon)
+  hullcast_add_test(NAME integration_recon_live SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/recon_live_test.cc
+                    LIBS hullcast_recon hullcast_simulator hullcast_proto hullcast_core
+                    LABEL integration TIMEOUT 300)
+endif()
