@@ -323,9 +323,16 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         continue;
       }
       bool any_primary = false;
+      // Outside the actors' screen rectangle with the stage precomputed, a
+      // pixel needs no primary ray at all.
+      const bool need_rays = in_rect || cd.stage.empty();
       for (int l = 0; l < 16; ++l) {
         const int x = tx + (l & 3), y = ty + (l >> 2);
         const bool inside = x < w && y < y1;
+        if (!need_rays) {
+          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+          continue;
+        }
         float xn = 0, yn = 0;
         if (inside) {
           if (distorted) {
