@@ -52,6 +52,8 @@ cv::Mat ContactSheet(const std::vector<sim::RenderedView>& views, int width) {
     cv::Mat bgr, small;
     cv::cvtColor(views[i].rgb, bgr, cv::COLOR_RGB2BGR);
     cv::resize(bgr, small, cv::Size(tw, th), 0, 0, cv::INTER_AREA);
+    // 6 bits per channel: sensor noise would otherwise make the PNG large (docs images stay ≤ 300 KB).
+    small &= cv::Scalar(0xFC, 0xFC, 0xFC);
     small.copyTo(sheet(cv::Rect((i % cols) * tw, (i / cols) * th, tw, th)));
     char label[16];
     std::snprintf(label, sizeof(label), "cam%02d", i);
