@@ -207,6 +207,7 @@ Result<BackgroundModel> BackgroundModel::Learn(const std::vector<ImageView>& fra
   m.CompileRows(0, h);
   m.CompileKey();
   m.summary_.frames_learnt = static_cast<int>(frames.size());
+  m.summary_.learnt_wall_ns = WallNanos();
   m.summary_.learn_ms = watch.ElapsedMs();
   return m;
 }
@@ -544,7 +545,8 @@ struct FileHeader {
   uint32_t channels;
   uint32_t frames_learnt;
   uint8_t key_rgb[3];
-  uint8_t reserved[9];
+  uint8_t reserved;
+  int64_t learnt_wall_ns;  // when the statistics were learnt (model age for health)
   uint64_t payload_bytes;  // floats: mean (channels planes), var_alpha, var_cd
 };
 #pragma pack(pop)
@@ -570,6 +572,7 @@ Status BackgroundModel::Save(const std::string& path) const {
   hdr.height = height_;
   hdr.channels = channels_;
   hdr.frames_learnt = summary_.frames_learnt;
+  hdr.learnt_wall_ns = summary_.learnt_wall_ns;
   for (int i = 0; i < 3; ++i) hdr.key_rgb[i] = key_rgb_[i];
   hdr.payload_bytes = (mean_.size() + var_alpha_.size() + var_cd_.size()) * sizeof(float);
   uint64_t sum = Fnv1a(mean_.data(), mean_.size() * sizeof(float));
@@ -647,6 +650,7 @@ Result<BackgroundModel> BackgroundModel::Load(const std::string& path) {
   m.key_rgb_ = {hdr.key_rgb[0], hdr.key_rgb[1], hdr.key_rgb[2]};
   m.options_.key_rgb = m.key_rgb_;
   m.summary_.frames_learnt = static_cast<int>(hdr.frames_learnt);
+  m.summary_.learnt_wall_ns = hdr.learnt_wall_ns;
   m.mean8_.resize(n * hdr.channels);
   m.threshold_.resize(n);
   m.CompileRows(0, m.height_);

@@ -29,6 +29,9 @@
 // tint of the key hue) fails the saturation test and stays foreground; Despill()
 // removes the tint from the colour image used for texturing.
 //
+// Mono8 models always use the brightness-only test (mono_threshold, mono_shadows),
+// whatever the mode.
+//
 // Combined mode: a pixel is foreground only when both tests say so (the key covers
 // the backdrop, the statistics the parts of the room that are not green).
 //
@@ -107,6 +110,7 @@ enum class PixelClass : uint8_t { kBackground = 0, kShadow = 1, kHighlight = 2, 
 struct BackgroundSummary {
   int frames_learnt = 0;
   int64_t updates = 0;   // Adapt() calls
+  int64_t learnt_wall_ns = 0;  // WallNanos() when learnt (kept by Save/Load): the model's age
   double learn_ms = 0;
 };
 

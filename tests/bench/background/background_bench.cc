@@ -178,6 +178,20 @@ void RunSequence(const Sequence& seq) {
     verts += res.summary.vertices;
   }
   const double n = static_cast<double>(seq.frames.size());
+  // The subtraction kernel alone, AVX2 (when the CPU has it) and the baseline build.
+  auto kernel_cpu = [&](bool scalar) {
+    BackgroundModel::ForceScalarKernel(scalar);
+    BitMask bits;
+    std::vector<double> t;
+    for (const auto& f : seq.frames) {
+      const double c0 = ThreadCpuMs();
+      (void)model->Subtract(View(f), &bits);
+      t.push_back(ThreadCpuMs() - c0);
+    }
+    BackgroundModel::ForceScalarKernel(false);
+    return Scores::Median(t);
+  };
+  const double k_fast = kernel_cpu(false), k_scalar = kernel_cpu(true);
 
   // OpenCV baselines: fed the learning frames first, then the test frames; their
   // masks (255 foreground, 127 shadow) thresholded so shadows count as background.
@@ -225,6 +239,8 @@ void RunSequence(const Sequence& seq) {
   std::printf("ours split: subtract %.3f ms, cleanup %.3f ms, contours %.3f ms, %.0f contour vertices/frame, kernel %s\n",
               sub / n, cln / n, con / n, verts / n, BackgroundModel::KernelName());
   const double ours_cpu = Scores::Median(ours.cpu);
+  std::printf("subtraction kernel alone (cpu median): %s %.3f ms, scalar %.3f ms (%.1fx)\n",
+              BackgroundModel::KernelName(), k_fast, k_scalar, k_scalar / k_fast);
   std::printf("speed-up vs MOG2 (cpu medians): %.1fx (wall medians %.1fx)   vs KNN: %.1fx\n",
               Scores::Median(mog_raw.cpu) / ours_cpu, Scores::Median(mog_raw.ms) / Scores::Median(ours.ms),
               Scores::Median(knn_raw.cpu) / ours_cpu);

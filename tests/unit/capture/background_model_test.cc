@@ -199,6 +199,8 @@ TEST(BackgroundModelTest, SaveLoadRoundTrip) {
   EXPECT_EQ(loaded->channels(), 3);
   EXPECT_EQ(loaded->key_rgb(), model.key_rgb());
   EXPECT_EQ(loaded->summary().frames_learnt, 8);
+  EXPECT_EQ(loaded->summary().learnt_wall_ns, model.summary().learnt_wall_ns);
+  EXPECT_GT(model.summary().learnt_wall_ns, 0);
   EXPECT_EQ(cv::norm(loaded->MeanImage(), model.MeanImage(), cv::NORM_INF), 0.0);
   cv::Mat rgb, truth, a, b;
   p.seed = 3;
