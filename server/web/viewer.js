@@ -159,7 +159,13 @@ async function decodeDraco(buffer) {
   return new Promise((resolve, reject) => dracoLoader.parse(buffer, resolve, reject));
 }
 
-async function onMesh(m, byteLength) {
+// Receipt only records stamps and keeps the newest frame; the render loop
+// uploads at most one mesh per animation frame. A browser slower than the
+// stream (software GL, a busy tab) therefore shows the latest mesh instead
+// of working through a backlog (the gateway bounds its queue the same way).
+let pendingMesh = null;
+let uploading = false;
+function onMesh(m, byteLength) {
   const stamps = m.stamps;
   stamps.browser = nowMs();
   state.frames += 1;
@@ -168,24 +174,41 @@ async function onMesh(m, byteLength) {
   state.lastFrameId = m.frameId;
   state.arrivals.push(stamps.browser);
   recordLatency(stamps);
-  if (m.draco) {
-    const g = await decodeDraco(m.draco);
-    const pos = g.getAttribute('position').array;
-    const col = g.getAttribute('color');
-    let colors = null;
-    if (col) {
-      colors = new Uint8Array(col.count * 3);
-      for (let i = 0; i < col.count * 3; ++i) colors[i] = Math.round(col.array[i] * (col.normalized || col.array instanceof Float32Array ? 255 : 1));
-    }
-    const idx = g.index.array instanceof Uint32Array ? g.index.array : new Uint32Array(g.index.array);
-    showMesh(pos, idx, colors, pos.length / 3, idx.length / 3);
-  } else {
-    showMesh(m.positions, m.indices, m.colors, m.vertexCount, m.faceCount);
-  }
+  if (pendingMesh) state.superseded = (state.superseded || 0) + 1;
+  pendingMesh = m;
   $('frame-counter').textContent = String(state.frames);
   $('frame-id').textContent = String(m.frameId);
   $('partial').textContent = String(state.partial);
   $('bytes').textContent = (byteLength / 1024).toFixed(1) + ' KiB';
+}
+
+async function uploadPending() {
+  if (!pendingMesh || uploading) return;
+  const m = pendingMesh;
+  pendingMesh = null;
+  uploading = true;
+  try {
+    if (m.draco) {
+      const g = await decodeDraco(m.draco);
+      const pos = g.getAttribute('position').array;
+      const col = g.getAttribute('color');
+      let colors = null;
+      if (col) {
+        colors = new Uint8Array(col.count * 3);
+        const scale = col.array instanceof Float32Array ? 255 : 1;
+        for (let i = 0; i < col.count * 3; ++i) colors[i] = Math.round(col.array[i] * scale);
+      }
+      const idx = g.index.array instanceof Uint32Array ? g.index.array : new Uint32Array(g.index.array);
+      showMesh(pos, idx, colors, pos.length / 3, idx.length / 3);
+    } else {
+      showMesh(m.positions, m.indices, m.colors, m.vertexCount, m.faceCount);
+    }
+    state.shown = (state.shown || 0) + 1;
+  } catch (e) {
+    console.warn('mesh upload', e);
+  } finally {
+    uploading = false;
+  }
 }
 
 // --- health -------------------------------------------------------------------
@@ -287,6 +310,7 @@ connect();
 
 function animate() {
   requestAnimationFrame(animate);
+  uploadPending();
   controls.update();
   renderer.render(scene, camera);
 }
