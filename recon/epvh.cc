@@ -324,6 +324,11 @@ struct Vertex {
 };
 constexpr int32_t kFailed = -2;
 
+struct WalkTask {
+  int32_t v;
+  int q;
+};
+
 struct WalkResult {
   bool ok = false;
   int failure = 0;  // 1 parallel, 2 unbounded, 3 centre
@@ -341,6 +346,8 @@ class Hull {
   void Prepare();
   void ViewingEdges();
   void Walks();
+  void MergeWalks(const std::vector<WalkTask>& tasks, const std::vector<WalkResult>& results,
+                  std::vector<WalkTask>& next_tasks);
   void Faces();
   void DropPhantoms();
   WalkResult Walk(const Vertex& v, int q) const;
@@ -812,6 +819,17 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
     }
     const Eigen::Vector2d p0 = h0.head<2>() / h0.z();
     const Eigen::Vector2d p1 = (h0 + t1 * hd).head<2>() / z1;
+    // Fast path: a short walk inside one empty cell crosses nothing.
+    {
+      const EdgeGrid& g = ck.grid;
+      const double fx0 = (p0.x() - g.x0) / g.cell, fy0 = (p0.y() - g.y0) / g.cell;
+      const double fx1 = (p1.x() - g.x0) / g.cell, fy1 = (p1.y() - g.y0) / g.cell;
+      const int cx = int(std::floor(fx0)), cy = int(std::floor(fy0));
+      if (cx >= 0 && cy >= 0 && cx < g.nx && cy < g.ny && int(std::floor(fx1)) == cx && int(std::floor(fy1)) == cy) {
+        const int cell = cy * g.nx + cx;
+        if (g.start[cell] == g.start[cell + 1]) continue;
+      }
+    }
     ck.grid.ForCellsAlong(p0, p1, [&](int cell) {
       for (uint32_t i = ck.grid.start[cell]; i < ck.grid.start[cell + 1]; ++i) {
         const uint32_t h = ck.grid.items[i];
@@ -840,10 +858,7 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
 }
 
 void Hull::Walks() {
-  struct Task {
-    int32_t v;
-    int q;
-  };
+  using Task = WalkTask;
   std::vector<Task> tasks;
   for (int32_t v = 0; v < int32_t(verts_.size()); ++v) {
     for (int q = 0; q < 3; ++q) {
@@ -851,12 +866,36 @@ void Hull::Walks() {
     }
   }
   std::vector<WalkResult> results;
+  std::vector<Task> next_tasks;
   while (!tasks.empty()) {
     ++s_.walk_rounds;
-    s_.walks += tasks.size();
-    results.assign(tasks.size(), WalkResult{});
-    ParallelFor(opt_.parallel, tasks.size(), 32, [&](size_t i) { results[i] = Walk(verts_[tasks[i].v], tasks[i].q); });
-    std::vector<Task> next_tasks;
+    // Most edges join two already known vertices, and would be walked from
+    // both ends if a round ran all at once. Rounds run in chunks, each merged
+    // before the next starts, so a chunk skips the slots earlier chunks linked
+    // (deterministic: chunk boundaries depend on the task list only).
+    const size_t chunks = tasks.size() >= 4096 ? 8 : tasks.size() >= 512 ? 4 : 1;
+    const size_t chunk = (tasks.size() + chunks - 1) / chunks;
+    next_tasks.clear();
+    for (size_t c0 = 0; c0 < tasks.size(); c0 += chunk) {
+      const size_t c1 = std::min(tasks.size(), c0 + chunk);
+      std::vector<Task> todo;
+      todo.reserve(c1 - c0);
+      for (size_t i = c0; i < c1; ++i) {
+        if (verts_[tasks[i].v].nbr[tasks[i].q] == -1) todo.push_back(tasks[i]);
+      }
+      s_.walks += todo.size();
+      results.assign(todo.size(), WalkResult{});
+      ParallelFor(opt_.parallel, todo.size(), 32, [&](size_t i) { results[i] = Walk(verts_[todo[i].v], todo[i].q); });
+      MergeWalks(todo, results, next_tasks);
+    }
+    tasks.swap(next_tasks);
+  }
+}
+
+void Hull::MergeWalks(const std::vector<WalkTask>& tasks, const std::vector<WalkResult>& results,
+                      std::vector<WalkTask>& next_tasks) {
+  using Task = WalkTask;
+  {
     for (size_t i = 0; i < tasks.size(); ++i) {
       const Task t = tasks[i];
       const WalkResult& r = results[i];
@@ -912,7 +951,6 @@ void Hull::Walks() {
         }
       }
     }
-    tasks.swap(next_tasks);
   }
 }
 
