@@ -78,6 +78,14 @@ class WsClientPool {
     return index;
   }
 
+  // Closes client i's socket (a stalled client "goes away").
+  void Close(size_t i) {
+    auto c = clients_[i];
+    boost::asio::post(c->ws.get_executor(), [c] {
+      boost::beast::error_code ec;
+      boost::beast::get_lowest_layer(c->ws).socket().close(ec);
+    });
+  }
   size_t size() const { return clients_.size(); }
   WsClientRecord Snapshot(size_t i) const {
     std::lock_guard lock(clients_[i]->mutex);
