@@ -13,3 +13,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   file(GLOB capture_avx2_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_avx2.cc)
   set_source_files_properties(${capture_avx2_sources} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mbmi;-mbmi2;-mlzcnt")
 endif()
+
+# Camera backends and the daemon (capture_daemon.cc, aravis_camera.cc,
+# v4l2_camera.cc, usb_hotplug.cc): Aravis, V4L2, libusb, and proto for the
+# SilhouetteFrame/Health messages (proto → core only, so no stage cycle).
+target_link_libraries(hullcast_capture PUBLIC hullcast_proto PkgConfig::ARAVIS PkgConfig::V4L2 PkgConfig::LIBUSB PkgConfig::ZMQ)
