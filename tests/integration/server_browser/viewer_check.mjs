@@ -48,7 +48,12 @@ try {
     const r = await fetch('/api/record', { method: 'POST', body: '{"action":"start"}' });
     return { status: r.status, body: await r.json() };
   });
-  console.log('RESULT ' + JSON.stringify({ first, second, ...state, record }));
+  // The same page with Draco frames (three's DRACOLoader, WASM decoder from npm).
+  await page.goto(url + '?encoding=draco', { waitUntil: 'load' });
+  await page.waitForFunction(() => window.hullcast && (window.hullcast.shown || 0) >= 3, null, { timeout: 60000 });
+  const draco = await page.evaluate(() => ({ shown: window.hullcast.shown, vertexCount: window.hullcast.vertexCount,
+                                             bytes: window.hullcast.bytes }));
+  console.log('RESULT ' + JSON.stringify({ first, second, ...state, record, draco }));
 } catch (e) {
   console.log('ERROR ' + e.message);
   exitCode = 1;
