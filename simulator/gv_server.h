@@ -29,7 +29,17 @@
 //    "Software".
 //  - Inside the callback arv_buffer_get_data reports size 0 (the received size),
 //    so the buffer's capacity is tracked from the payload at stream start.
-//  - Frame ids start near 65400 and wrap 65535 → 1 (GVSP 16-bit block ids).
+//  - Frame ids start near 65400 and wrap 65535 → 1 (GVSP 16-bit block ids). A
+//    receiver drops frames whose id goes backwards, so after a link outage the
+//    new device continues the old id sequence (arv_buffer_set_frame_id in the
+//    callback); after a power cycle ids restart, as on a rebooted camera.
+//  - Until it has sent its first frame after AcquisitionStart the device looks at
+//    its registers only every 100 ms, so the first trigger can take that long.
+//  - With 1400-byte packets (its default) whole 640×480 RGB8 frames missed
+//    Aravis' frame retention on this loaded 2-core machine; the power-on packet
+//    size is ServeOptions::packet_size (8192).
+//  - ExposureTime and Gain registers are accepted but do not change the image
+//    (the studio's own exposure and gain apply: SimOptions).
 #pragma once
 
 #include <atomic>

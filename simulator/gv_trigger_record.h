@@ -50,8 +50,10 @@ struct TriggerEntry {
 
 class TriggerRecord {
  public:
-  // Keeps the last `capacity` entries per camera (a long serve does not grow without bound).
-  explicit TriggerRecord(int num_cameras, size_t capacity = 1 << 16);
+  // Keeps the last `capacity` entries per camera (a long serve does not grow
+  // without bound; 8192 = 5 minutes at 25 Hz, below the 65535 frames after which
+  // GVSP block ids repeat, so FindByFrameId stays unambiguous).
+  explicit TriggerRecord(int num_cameras, size_t capacity = 8192);
   ~TriggerRecord();
 
   int num_cameras() const { return num_cameras_; }
