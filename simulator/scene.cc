@@ -222,7 +222,7 @@ Result<std::unique_ptr<Scene>> Scene::Create(const SimOptions& options) {
   const int actors = options.motion == "handshake" ? 2 : 1;
   for (int a = 0; a < actors; ++a) {
     const double height = options.actor_height * (a == 0 ? 1.0 : 0.93);
-    scene->actors_.push_back(BuildBody(height, options.mesh_step * height / 1.75, OutfitFor(a, options.seed)));
+    scene->actors_.push_back(BuildBody(height, options.mesh_step, OutfitFor(a, options.seed)));
     std::vector<uint32_t> feet;
     const auto& part = scene->actors_.back().rest.int_attributes.at("part");
     for (uint32_t v = 0; v < part.size(); ++v)

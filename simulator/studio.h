@@ -46,7 +46,7 @@ struct SimOptions {
   double exposure_us = 10000;   // brightness scales with exposure / 10 ms
   double gain_db = 0;           // brightness and noise scale with 10^(gain/20)
   double actor_height = 1.75;   // m; e.g. 1.2 for a child (all actors scale with it)
-  double mesh_step = 0.03;      // m, grid step of the actor surface extraction (mesh density)
+  double mesh_step = 0.04;      // m, grid step of the actor surface extraction (~10k triangles per adult)
 
   Status Validate() const;
   // Missing keys keep their defaults; errors name `where` and the key. Keys other

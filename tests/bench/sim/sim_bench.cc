@@ -12,6 +12,8 @@
 #include <string>
 #include <ctime>
 
+#include <tbb/global_control.h>
+
 #include "core/clock.h"
 #include "simulator/render.h"
 #include "simulator/scene.h"
@@ -25,6 +27,7 @@ namespace {
 struct Figures {
   double fps = 0, baseline_fps = 0;
   double cpu_ms = 0, baseline_cpu_ms = 0;  // process CPU time per frame (all threads)
+  double one_thread_ms = 0;                // ours on one thread: wall = CPU, no spinning workers
 };
 
 // CPU time of the whole process: on a shared, oversubscribed machine wall-clock
@@ -57,6 +60,15 @@ Figures Measure(int width, int height, int frames, int baseline_frames, const st
   out.fps = frames / (sw.ElapsedMs() / 1000.0);
   out.cpu_ms = (CpuMs() - cpu0) / frames;
 
+  {
+    // One worker: the cost of a frame without TBB's idle spinning, which an
+    // oversubscribed machine adds to the CPU time of the parallel run.
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const int n = std::max(2, frames / 5);
+    cpu0 = CpuMs();
+    for (int i = 0; i < n; ++i) (void)(*studio)->Render(2000 + i, true, false);
+    out.one_thread_ms = (CpuMs() - cpu0) / n;
+  }
   auto scene = Scene::Create(o);
   Renderer baseline(**scene, (*studio)->cameras(), o);
   sw.Reset();
@@ -82,15 +94,17 @@ int main(int argc, char** argv) {
   }
   std::printf("studio rendering, motion %s, 8 cameras, shading + shadow rays + noise, BVH rebuilt per frame\n",
               motion.c_str());
-  std::printf("%-11s %12s %18s %8s   %14s %20s %8s\n", "resolution", "fps (ours)", "fps (single-ray)", "ratio",
-              "CPU ms (ours)", "CPU ms (single-ray)", "ratio");
+  std::printf("%-11s %12s %18s %8s   %14s %20s %8s   %16s %8s\n", "resolution", "fps (ours)", "fps (single-ray)",
+              "ratio", "CPU ms (ours)", "CPU ms (single-ray)", "ratio", "ms (ours, 1 thr)", "ratio");
   for (auto [w, h, n, nb] : {std::tuple{640, 480, frames, std::max(2, frames / 10)},
                              std::tuple{1920, 1080, std::max(4, frames / 5), 2}}) {
     const Figures f = Measure(w, h, n, nb, motion);
-    std::printf("%4dx%-6d %12.1f %18.2f %7.1fx   %14.1f %20.1f %7.1fx\n", w, h, f.fps, f.baseline_fps,
-                f.fps / f.baseline_fps, f.cpu_ms, f.baseline_cpu_ms, f.baseline_cpu_ms / f.cpu_ms);
+    std::printf("%4dx%-6d %12.1f %18.2f %7.1fx   %14.1f %20.1f %7.1fx   %16.1f %7.1fx\n", w, h, f.fps, f.baseline_fps,
+                f.fps / f.baseline_fps, f.cpu_ms, f.baseline_cpu_ms, f.baseline_cpu_ms / f.cpu_ms, f.one_thread_ms,
+                f.baseline_cpu_ms / f.one_thread_ms);
   }
-  std::printf("(fps = wall clock on this machine now; CPU ms = all threads' CPU time per frame: on N idle cores\n"
-              " the packet renderer reaches about N * 1000 / CPU-ms fps)\n");
+  std::printf("(fps = wall clock on this machine now; CPU ms = all threads' CPU time per frame; 1 thr = our renderer\n"
+              " limited to one thread, whose CPU ms is the work of a frame: on N idle cores it reaches at most\n"
+              " N * 1000 / that fps)\n");
   return 0;
 }

@@ -48,7 +48,7 @@ TEST(ActorTest, SkeletonHasTheNamedBonesAndEveryVertexAPart) {
 
 TEST(ActorTest, ChildAndAdultSizes) {
   for (double h : {1.2, 1.75, 1.95}) {
-    const BodyModel body = BuildBody(h, 0.03 * h / 1.75, Outfit{});
+    const BodyModel body = BuildBody(h, 0.04, Outfit{});
     double lo = 1e9, hi = -1e9;
     for (const auto& p : body.rest.positions) {
       lo = std::min(lo, p.z());
