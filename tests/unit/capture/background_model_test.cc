@@ -80,6 +80,30 @@ TEST(BackgroundModelTest, ShadowStaysBackground) {
   EXPECT_LT(IoU(CleanMask(strict_model, rgb), truth), 0.9);
 }
 
+TEST(BackgroundModelTest, BrighterSameChromaIsHighlightAndBackground) {
+  SceneParams p;
+  const BackgroundModel model = LearnEmpty(p, {});
+  p.person = false;
+  p.seed = 5;
+  p.light = {1.25, 1.25, 1.25};
+  cv::Mat rgb, truth, raw, labels;
+  RenderScene(p, &rgb, &truth);
+  ASSERT_TRUE(model.Subtract(View(rgb), &raw).ok());
+  // Only noise where the spread learnt from 16 frames came out low; cleanup removes it.
+  EXPECT_LT(cv::countNonZero(raw), static_cast<int>(rgb.total() / 200));
+  EXPECT_EQ(cv::countNonZero(CleanMask(model, rgb)), 0);
+  ASSERT_TRUE(model.Classify(View(rgb), &labels).ok());
+  EXPECT_GT(cv::countNonZero(labels == static_cast<int>(PixelClass::kHighlight)), static_cast<int>(rgb.total() * 9 / 10));
+  // Far brighter than max_brightness is foreground.
+  p.light = {1, 1, 1};
+  p.backdrop = {30, 120, 45};  // keep 1.9x inside 8 bits
+  BackgroundModel dim = LearnEmpty(p, {}, 8);
+  p.light = {1.9, 1.9, 1.9};
+  RenderScene(p, &rgb, &truth);
+  ASSERT_TRUE(dim.Subtract(View(rgb), &raw).ok());
+  EXPECT_GT(cv::countNonZero(raw), static_cast<int>(rgb.total() * 9 / 10));
+}
+
 TEST(BackgroundModelTest, ChromaKeyModeWithShadowAndSpill) {
   SceneParams p;
   p.spill = 0.15;
