@@ -142,7 +142,11 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
 
   ++summary_.built;
   if (partial) ++summary_.partial;
-  if (!es.closed || !es.manifold) ++summary_.not_closed;
+  if (!es.closed || !es.manifold) {
+    // Reported in the stats and counted, never silently passed on as watertight.
+    ++summary_.not_closed;
+    Log("recon")->debug("worker: frame {}: hull not closed/manifold: {}", set.frame_id(), es.ToString());
+  }
   recon_ms_sum_ += ms;
   summary_.recon_ms_mean = recon_ms_sum_ / static_cast<double>(summary_.built);
   summary_.recon_ms_max = std::max(summary_.recon_ms_max, ms);
