@@ -367,6 +367,9 @@ class Hull {
     if (!log->should_log(spdlog::level::trace)) return;
     const Vertex& V = verts_[v];
     const Key vk = MakeKey(V.gens[0], V.gens[1], V.gens[2]);
+    const auto it = index_.find(found);
+    const Eigen::Vector3d fx = it != index_.end() ? verts_[it->second].x : Eigen::Vector3d::Zero();
+    log->trace("at ({:.6f} {:.6f} {:.6f}) -> ({:.6f} {:.6f} {:.6f})", V.x.x(), V.x.y(), V.x.z(), fx.x(), fx.y(), fx.z());
     log->trace("conflict {}: from {} slot {} (excl {}) found {}; linked {}", what, Describe(vk), q, V.gens[q],
                Describe(found), V.nbr[q] >= 0 ? Describe(MakeKey(verts_[V.nbr[q]].gens[0], verts_[V.nbr[q]].gens[1], verts_[V.nbr[q]].gens[2])) : std::string("-"));
   }
@@ -920,6 +923,7 @@ void Hull::MergeWalks(const std::vector<WalkTask>& tasks, const std::vector<Walk
       const uint32_t excluded = verts_[t.v].gens[t.q];
       bool created;
       const int32_t w = FindOrAdd(r.key, r.x, created);
+
       // The slot of w on the same line: its excluded generator is the new one.
       const auto& vg = verts_[t.v].gens;
       const auto& wg = verts_[w].gens;

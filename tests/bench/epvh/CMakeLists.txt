@@ -1,4 +1,4 @@
 # EPVH benchmark beside 256³ voxel carving in the same process (issue 4,
-# acceptance 5). Run: build-*/tests/bench/epvh/epvh_bench [repeats]
+# acceptance 5). Run: build-*/tests/bench/epvh/epvh_bench [repeats] [synthetic image size]
 hullcast_add_bench(NAME epvh_bench SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/epvh_bench.cc
                    LIBS hullcast_recon_test_support)

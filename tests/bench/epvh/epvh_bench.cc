@@ -112,7 +112,7 @@ int main(int argc, char** argv) {
     std::printf("dino-sparse: %s (skipped)\n", dino.status().ToString().c_str());
   }
   // 24 views of a blobby figure at high resolution: ≈ 37,000 contour vertices.
-  const int size = argc > 2 ? std::atoi(argv[2]) : 1800;
+  const int size = argc > 2 ? std::atoi(argv[2]) : 3900;  // 3900 px: ≈ 37,000 contour vertices
   std::vector<Camera> cams = testing::RingRig(24, 4.0, 20, size * 1.1, size, size);
   std::vector<cv::Mat> masks;
   const testing::Shape figure = testing::BlobbyFigure();
