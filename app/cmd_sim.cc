@@ -17,6 +17,7 @@
 #include "core/log.h"
 #include "simulator/dataset.h"
 #include "simulator/gv_server.h"
+#include "simulator/fault.h"
 #include "simulator/studio.h"
 
 namespace hullcast::app {
@@ -76,6 +77,14 @@ int Run(const SimArgs& a, const CommandContext& ctx) {
     std::cerr << "hullcast sim: " << options.status().ToString() << "\n";
     return 2;
   }
+  // Lighting faults (flicker, shadow strength) are the renderer's: applied to
+  // the studio options before the scene is built, for --out and --serve alike.
+  auto faults = sim::FaultOptions::FromYaml(config->sim, config->source + ": sim");
+  if (!faults.ok()) {
+    std::cerr << "hullcast sim: " << faults.status().ToString() << "\n";
+    return 2;
+  }
+  sim::ApplyRendererFaults(*faults, &*options);
   if (!a.motion.empty()) options->motion = a.motion;
   if (a.seed >= 0) options->seed = static_cast<uint64_t>(a.seed);
   if (Status st = options->Validate(); !st.ok()) {
