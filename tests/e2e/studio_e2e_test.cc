@@ -72,7 +72,7 @@ TEST(StudioE2E, NativeClientReceivesFramesInOrder) {
   const fs::path dir = fs::path(HULLCAST_BINARY_DIR) / "e2e-studio";
   fs::create_directories(dir);
   const std::string config = (dir / "room.yaml").string();
-  std::ofstream(config) << RoomYaml(17100, 70);
+  std::ofstream(config) << RoomYaml(17100, 30);
   const std::string log = (dir / "studio.log").string();
 
   transport::SocketOptions so;
