@@ -30,8 +30,11 @@
 namespace hullcast::tracking {
 
 struct SegmentationOptions {
-  // Edge length of the simplified mesh (metres). 0 = chosen so the simplified
-  // mesh has about `target_vertices` vertices (from the surface area).
+  // Edge length of the simplified mesh (metres). 0 = the edge length of an
+  // equilateral mesh of `target_vertices` vertices with the input's surface
+  // area; collapses stop at edges of that length, so the simplified mesh ends
+  // with about two thirds as many vertices (≈ 2,000 for one actor, ε ≈ 0.1 m
+  // for a 1.8 m figure: below the depth of an elbow or armpit concavity).
   double target_edge_length = 0.0;
   size_t target_vertices = 3000;
   // ε = epsilon_factor × average edge length of the simplified mesh (§2.5.1);
