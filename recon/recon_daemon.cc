@@ -167,7 +167,7 @@ Result<std::unique_ptr<AssemblerDaemon>> AssemblerDaemon::Create(const Options& 
   HC_RETURN_IF_ERROR(options.assembler.Validate());
   if (options.push_queue == 0) return InvalidArgumentError("assembler: push_queue must be at least 1");
   transport::SocketOptions sub_options;
-  HC_ASSIGN_OR_RETURN(auto sub, Open(zmq::socket_type::sub, options.capture_endpoint, transport::Attach::kBind,
+  HC_ASSIGN_OR_RETURN(auto sub, Open(zmq::socket_type::sub, options.capture_endpoint, transport::Attach::kConnect,
                                      sub_options, options.security, "assembler capture SUB"));
   transport::SocketOptions push_options;
   push_options.send_hwm = options.push_hwm;

@@ -1,15 +1,17 @@
 // The live recon roles on their sockets (DESIGN.md §2): the socket edge of
 // recon/assembler.h, recon/worker.h and recon/sequencer.h.
 //
-//   capture PUB ──SUB (binds capture_pub)── assembler ──PUSH (binds assembler_push)──┐
+//   capture PUB (binds capture_pub) ──SUB (connects)── assembler ──PUSH (binds assembler_push)──┐
 //   ┌───────────── workers: PULL (connect assembler_push) → EPVH → PUSH (connect sequencer_pull)
 //   └──PULL (binds sequencer_pull)── sequencer ──XPUB (binds mesh_pub, topic "mesh")──▶ tracking, server
 //
-// Who binds: the assembler and the sequencer are the fixed points of the room,
-// so they bind; capture daemons and any number of workers on any host connect
-// to them. capture_pub is bound by the assembler's SUB because one address
-// must collect the PUBs of several capture hosts. Every endpoint accepts the
-// "@" (bind) / ">" (connect) prefixes of core/transport.h to override this.
+// Who binds: the capture daemon binds capture_pub (capture/capture_daemon.cc)
+// and the assembler's SUB connects to it; the assembler's PUSH and the
+// sequencer's PULL and PUB are the fixed points of the pipeline, so they
+// bind, and any number of workers on any host connect to them. Every
+// endpoint accepts the "@" (bind) / ">" (connect) prefixes of
+// core/transport.h to override this (e.g. "@tcp://*:7100" to let several
+// capture hosts connect their PUBs to one assembler).
 //
 // Live-stream queues are bounded and drop the oldest (core/transport.h): the
 // assembler's PUSH uses ZMQ_IMMEDIATE and a small high-water mark, so
@@ -91,7 +93,7 @@ class AssemblerDaemon {
  public:
   struct Options {
     AssemblerOptions assembler;
-    std::string capture_endpoint;  // default: bind
+    std::string capture_endpoint;  // default: connect (the capture daemon binds)
     std::string push_endpoint;     // default: bind
     int push_hwm = 2;
     size_t push_queue = 4;         // ViewSets waiting while no worker accepts (drop-oldest)

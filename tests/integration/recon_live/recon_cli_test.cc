@@ -138,8 +138,9 @@ TEST(ReconCli, ThreeProcessesFromOneConfig) {
     ASSERT_TRUE(event.ok()) << "mesh PUB never came up: " << event.status().ToString() << "\n"
                             << ReadFile(dir / "sequencer.log");
   }
-  // The capture side: an XPUB, to see the assembler's subscription first.
-  auto pub = transport::Connect(zmq::socket_type::xpub, ep("capture"));
+  // The capture side binds capture_pub, as the capture daemon does; an
+  // XPUB, to see the assembler's subscription first.
+  auto pub = transport::Bind(zmq::socket_type::xpub, ep("capture"));
   ASSERT_TRUE(pub.ok()) << pub.status().ToString();
   {
     auto s = transport::ReceiveFrames(*pub, Deadline(30s));

@@ -141,11 +141,17 @@ TEST(ReconLive, EightViewsTwoWorkersInOrderWithPartialAndDroppedFrames) {
   ASSERT_TRUE(sequencer.ok()) << sequencer.status().ToString();
   p.sequencer = std::move(sequencer).value();
 
+  // The capture side binds (as the capture daemon does); an XPUB, so the
+  // test sees the assembler's subscription before it publishes (PUB/SUB
+  // drops messages sent before that).
+  auto pub = transport::Bind(zmq::socket_type::xpub, "tcp://127.0.0.1:*");
+  ASSERT_TRUE(pub.ok()) << pub.status().ToString();
+
   AssemblerDaemon::Options a;
   a.assembler.expected_camera_ids = scene.ids;
   a.assembler.min_cameras = 6;
   a.assembler.deadline_ns = 200'000'000;
-  a.capture_endpoint = "tcp://127.0.0.1:*";
+  a.capture_endpoint = ">" + transport::LastEndpoint(*pub);
   a.push_endpoint = "tcp://127.0.0.1:*";
   a.loop = loop;
   auto assembler = AssemblerDaemon::Create(a);
@@ -172,10 +178,6 @@ TEST(ReconLive, EightViewsTwoWorkersInOrderWithPartialAndDroppedFrames) {
   ASSERT_TRUE(sub.ok()) << sub.status().ToString();
   ASSERT_TRUE(PollUntil([&] { return p.sequencer->subscriptions() >= 1; }, 10s)) << "subscription never arrived";
 
-  // The capture side: an XPUB, so the test sees the assembler's subscription
-  // before it publishes (PUB/SUB drops messages sent before that).
-  auto pub = transport::Connect(zmq::socket_type::xpub, p.assembler->capture_address());
-  ASSERT_TRUE(pub.ok()) << pub.status().ToString();
   {
     auto sub_msg = transport::ReceiveFrames(*pub, Deadline(10s));
     ASSERT_TRUE(sub_msg.ok()) << sub_msg.status().ToString();
