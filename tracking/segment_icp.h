@@ -1,0 +1,53 @@
+// Rigid registration of one segment to another frame's mesh (§3.3.1): ICP
+// (Besl & McKay 1992) with kd-tree closest points, rejecting pairs whose
+// normals disagree (Pulli 1997) or that lie too far apart; afterwards the
+// points farther than ε from the target are *lost* in that frame (§3.3.2,
+// equation 3.2). First piece of the temporal part of issue 7.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/rigid3.h"
+#include "core/status.h"
+#include "tracking/point_index.h"
+
+namespace hullcast::tracking {
+
+struct IcpOptions {
+  int max_iterations = 30;
+  // Pairs with normals more than acos(min_normal_cosine) apart are rejected.
+  double min_normal_cosine = 0.5;
+  // Pairs farther apart than this are rejected (metres; 0 = no limit).
+  double max_pair_distance = 0.0;
+  // Stop when the transform changes by less than this (metres / radians).
+  double tolerance = 1e-6;
+  // Fewer accepted pairs than this → the registration fails.
+  size_t min_pairs = 6;
+  Status Validate() const;
+};
+
+struct IcpResult {
+  Rigid3d target_from_source;  // maps the segment's points into the target frame
+  double rms = 0.0;            // over accepted pairs of the last iteration
+  size_t pairs = 0;            // accepted pairs of the last iteration
+  int iterations = 0;
+  bool converged = false;
+};
+
+// Aligns `source` points (with unit normals) to `target` points (with unit
+// normals; `target_index` built on `target`), starting from `initial`.
+Result<IcpResult> AlignSegment(const std::vector<Eigen::Vector3d>& source,
+                               const std::vector<Eigen::Vector3d>& source_normals,
+                               const std::vector<Eigen::Vector3d>& target,
+                               const std::vector<Eigen::Vector3d>& target_normals, const PointIndex& target_index,
+                               const Rigid3d& initial, const IcpOptions& options);
+
+// Flags (1) the source points that `transform` carries farther than `epsilon`
+// from every target point: the points lost in that frame (equation 3.2).
+std::vector<uint8_t> LostPoints(const std::vector<Eigen::Vector3d>& source, const Rigid3d& transform,
+                                const PointIndex& target_index, double epsilon);
+
+}  // namespace hullcast::tracking
