@@ -51,38 +51,46 @@ std::vector<std::string> AravisCamera::notes() const {
 
 Status AravisCamera::Open() {
   Close();
-  std::string name = target_.address;
-  if (!target_.serial.empty()) {
-    // Opening by serial needs the device list (a GVCP discovery broadcast on
-    // every interface); a camera found there under another address wins over
-    // the configured one, as DHCP may have moved it.
+  GError* err = nullptr;
+  auto serial_of = [&](ArvCamera* cam) {
+    const char* s = arv_camera_get_device_serial_number(cam, &err);
+    if (err != nullptr) g_clear_error(&err);
+    return std::string(s != nullptr ? s : "");
+  };
+  // The configured address first (direct GVCP, no discovery broadcast); the
+  // serial, when set, must match. Otherwise look the serial up in the device
+  // list (a discovery on every interface): DHCP may have moved the camera.
+  ArvCamera* cam = nullptr;
+  std::string name, open_error;
+  if (!target_.address.empty()) {
+    cam = arv_camera_new(target_.address.c_str(), &err);
+    if (cam == nullptr) {
+      open_error = TakeError(&err);
+    } else if (!target_.serial.empty() && serial_of(cam) != target_.serial) {
+      open_error = "device at " + target_.address + " has serial '" + serial_of(cam) + "'";
+      g_clear_object(&cam);
+    } else {
+      name = target_.address;
+    }
+  }
+  if (cam == nullptr && !target_.serial.empty()) {
     arv_update_device_list();
     const unsigned n = arv_get_n_devices();
     for (unsigned i = 0; i < n; ++i) {
       const char* serial = arv_get_device_serial_nbr(i);
-      if (serial != nullptr && target_.serial == serial) {
-        const char* id = arv_get_device_id(i);
-        if (id != nullptr) name = id;
+      const char* id = arv_get_device_id(i);
+      if (serial != nullptr && id != nullptr && target_.serial == serial) {
+        cam = arv_camera_new(id, &err);
+        if (cam == nullptr) open_error = TakeError(&err);
+        else name = id;
         break;
       }
     }
+    if (cam == nullptr && open_error.empty()) open_error = "no device with serial '" + target_.serial + "' found";
   }
-  if (name.empty()) {
-    return Fail(NotFoundError(Describe() + ": no device with serial '" + target_.serial + "' found"));
-  }
-  GError* err = nullptr;
-  ArvCamera* cam = arv_camera_new(name.c_str(), &err);
-  if (cam == nullptr) return Fail(UnavailableError(Describe() + ": open: " + TakeError(&err)));
-  if (!target_.serial.empty()) {
-    const char* s = arv_camera_get_device_serial_number(cam, &err);
-    if (err != nullptr) {
-      g_object_unref(cam);
-      return Fail(UnavailableError(Describe() + ": serial: " + TakeError(&err)));
-    }
-    if (s == nullptr || target_.serial != s) {
-      g_object_unref(cam);
-      return Fail(NotFoundError(Describe() + ": device at '" + name + "' has serial '" + (s ? s : "") + "'"));
-    }
+  if (cam == nullptr) {
+    if (open_error.empty()) open_error = "neither address nor serial configured";
+    return Fail(UnavailableError(Describe() + ": open: " + open_error));
   }
   std::lock_guard<std::mutex> lock(mu_);
   camera_ = cam;
@@ -288,6 +296,7 @@ Result<CameraFrame> AravisCamera::Grab(const Deadline& deadline) {
     const ArvPixelFormat pf = arv_buffer_get_image_pixel_format(b);
     switch (pf) {
       case ARV_PIXEL_FORMAT_MONO_8: f.pixel_format = "Mono8"; break;
+      case ARV_PIXEL_FORMAT_MONO_16: f.pixel_format = "Mono16"; break;  // named, then refused by FrameToImage
       case ARV_PIXEL_FORMAT_RGB_8_PACKED: f.pixel_format = "RGB8"; break;
       case ARV_PIXEL_FORMAT_BGR_8_PACKED: f.pixel_format = "BGR8"; break;
       case ARV_PIXEL_FORMAT_BAYER_RG_8: f.pixel_format = "BayerRG8"; break;

@@ -46,6 +46,7 @@ Status CaptureOptions::Validate() const {
   if (health_period_ms < 10 || grab_timeout_ms < 1 || late_ms < 1) {
     return InvalidArgumentError("capture: health_period_ms >= 10, grab_timeout_ms >= 1, late_ms >= 1");
   }
+  if (startup_wait_ms < 0) return InvalidArgumentError("capture.startup_wait_ms must be >= 0");
   if (grab_timeout_ms >= down_after_ms) return InvalidArgumentError("capture: grab_timeout_ms must be < down_after_ms");
   return Status::Ok();
 }
@@ -79,6 +80,7 @@ Result<CaptureOptions> CaptureOptions::FromConfig(const StudioConfig& config) {
     HC_RETURN_IF_ERROR(Read(n, "health_period_ms", w, &o.health_period_ms));
     HC_RETURN_IF_ERROR(Read(n, "grab_timeout_ms", w, &o.grab_timeout_ms));
     HC_RETURN_IF_ERROR(Read(n, "late_ms", w, &o.late_ms));
+    HC_RETURN_IF_ERROR(Read(n, "startup_wait_ms", w, &o.startup_wait_ms));
     if (const YAML::Node c = n["camera"]; c && c.IsMap()) {
       const std::string cw = w + ".camera";
       HC_RETURN_IF_ERROR(Read(c, "roi_x", cw, &o.camera.roi_x));
@@ -201,7 +203,11 @@ struct CameraState {
   int learn_remaining = 0;
   std::vector<cv::Mat> learning;
   uint64_t dropped_since_publish = 0;
-  int64_t last_frame_mono = 0;
+  // Since when a frame is overdue (monotonic; 0 = none expected): with software
+  // trigger from the first trigger sent after the last frame, so a camera that
+  // is simply not being triggered yet (waiting for the others at startup) is not
+  // taken for a silent one.
+  int64_t overdue_since = 0;
   std::thread trigger_thread, pipeline_thread;
 };
 
@@ -294,9 +300,11 @@ struct CaptureDaemon::Impl {
       std::lock_guard<std::mutex> lock(c.mu);
       if (s.ok()) {
         ++c.health.triggers;
+        if (c.overdue_since == 0) c.overdue_since = t;
       } else {
         c.ledger.Unsend(static_cast<uint64_t>(n));
         c.health.last_error = s.ToString();
+        log->debug("{}: trigger {} failed: {}", c.config.id, n, s.ToString());
       }
     }
   }
@@ -333,14 +341,19 @@ struct CaptureDaemon::Impl {
         std::lock_guard<std::mutex> lock(c.mu);
         c.health.open = true;
         ++c.health.reopens;
-        c.last_frame_mono = MonotonicNanos();
+        c.overdue_since = options.trigger == TriggerMode::kSoftware ? 0 : MonotonicNanos();
         down_since_mono = 0;
         log->info("{}: acquiring ({})", c.config.id, c.device->Describe());
       }
       auto grabbed = c.device->Grab(Deadline(std::chrono::milliseconds(options.grab_timeout_ms)));
       const int64_t now = MonotonicNanos();
       if (!grabbed.ok()) {
-        const int64_t silent_ms = (now - c.last_frame_mono) / 1000000;
+        int64_t overdue = 0;
+        {
+          std::lock_guard<std::mutex> lock(c.mu);
+          overdue = c.overdue_since;
+        }
+        const int64_t silent_ms = overdue == 0 ? 0 : (now - overdue) / 1000000;
         if (grabbed.status().code() != StatusCode::kDeadlineExceeded) Error(c, grabbed.status());
         if (silent_ms >= options.down_after_ms) {
           MarkDown(c, "no frame for " + std::to_string(silent_ms) + " ms");
@@ -360,7 +373,7 @@ struct CaptureDaemon::Impl {
       std::optional<uint64_t> id;
       {
         std::lock_guard<std::mutex> lock(c.mu);
-        c.last_frame_mono = now;
+        c.overdue_since = options.trigger == TriggerMode::kSoftware ? 0 : now;
         down_since_mono = 0;
         if (!c.health.up) {
           c.health.up = true;
@@ -613,7 +626,16 @@ Status CaptureDaemon::Start() {
     if (d.options.trigger == TriggerMode::kSoftware) cs->trigger_thread = std::thread([&d, cs] { d.TriggerLoop(*cs); });
   }
   if (d.options.trigger == TriggerMode::kSoftware) {
-    d.clock_thread = std::thread([&d] { d.clock.Run(d.options.frame_rate, d.options.frame_id_origin, &d.stop); });
+    d.clock_thread = std::thread([&d] {
+      Deadline startup(std::chrono::milliseconds(d.options.startup_wait_ms));
+      while (!startup.Expired() && !d.stop.load()) {
+        bool all = true;
+        for (auto& c : d.cameras) all = all && c->acquiring.load();
+        if (all) break;
+        d.SleepFor(10);
+      }
+      d.clock.Run(d.options.frame_rate, d.options.frame_id_origin, &d.stop);
+    });
   }
   bool usb = false;
   for (auto& c : d.cameras) usb = usb || c->config.backend == "v4l2";

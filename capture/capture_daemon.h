@@ -52,6 +52,11 @@ struct CaptureOptions {
   int health_period_ms = 250;
   int grab_timeout_ms = 100;
   int late_ms = 1000;                   // a frame arriving later than this after its trigger is dropped
+  // Software trigger: the first trigger waits (up to this long) until every
+  // camera is acquiring, so all cameras answer the same first trigger and their
+  // frame counts agree from the start; a camera that opens later joins at the
+  // current trigger.
+  int startup_wait_ms = 10000;
 
   Status Validate() const;
   static Result<CaptureOptions> FromConfig(const StudioConfig& config);

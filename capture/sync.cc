@@ -33,32 +33,42 @@ void TriggerLedger::Unsend(uint64_t frame_id) {
 }
 
 std::optional<uint64_t> TriggerLedger::Arrived(uint64_t block_id, int64_t /*arrival_ns*/) {
-  int64_t d = 1;
-  if (last_block_.has_value()) d = GvspBlockDelta(*last_block_, block_id);
-  if (d <= 0) {
-    // Repeated or backwards block id: a stale frame of an earlier session, or
-    // a rebooted camera whose ids restarted while we thought it was the same
-    // session. Re-anchor on the next frame; pending triggers stay (a reboot
-    // lost their frames; they expire).
+  uint64_t id = 0;
+  if (!last_block_.has_value()) {
+    // Anchor: the first frame of a session answers the oldest pending trigger.
+    if (pending_.empty()) {
+      ++counters_.mismatched;
+      return std::nullopt;
+    }
+    id = pending_.front().frame_id;
+  } else {
+    const int64_t d = GvspBlockDelta(*last_block_, block_id);
+    if (d <= 0) {
+      // Repeated or backwards block id: a stale frame of an earlier session or
+      // a rebooted camera. Re-anchor on the next frame.
+      ++counters_.mismatched;
+      last_block_.reset();
+      return std::nullopt;
+    }
+    // The camera produced d frames since the last one we saw: d − 1 were lost,
+    // and this one answers the trigger d counts later (the camera's own frame
+    // count, which is also what the simulator records as the trigger index).
+    id = last_id_ + static_cast<uint64_t>(d);
+    counters_.lost += static_cast<uint64_t>(d - 1);
+  }
+  last_block_ = block_id;
+  last_id_ = id;
+  if (pending_.empty() || pending_.back().frame_id < id) {
+    // A frame for a trigger not yet sent: the camera produced frames we did
+    // not ask for (free run, another client's triggers). No id is trustworthy.
     ++counters_.mismatched;
+    counters_.lost += pending_.size();
+    pending_.clear();
     last_block_.reset();
     return std::nullopt;
   }
-  last_block_ = block_id;
-  if (static_cast<size_t>(d) > pending_.size()) {
-    // More frames than triggers: the camera produced frames we did not ask for
-    // (free-running, another client's triggers). No id can be trusted.
-    counters_.lost += pending_.size();
-    pending_.clear();
-    ++counters_.mismatched;
-    return std::nullopt;
-  }
-  for (int64_t i = 0; i + 1 < d; ++i) {
-    pending_.pop_front();
-    ++counters_.lost;
-  }
-  const uint64_t id = pending_.front().frame_id;
-  pending_.pop_front();
+  // Triggers up to this id are answered (or their frames lost, counted above).
+  while (!pending_.empty() && pending_.front().frame_id <= id) pending_.pop_front();
   ++counters_.assigned;
   return id;
 }

@@ -82,6 +82,7 @@ class TriggerLedger {
   size_t capacity_;
   std::deque<Pending> pending_;
   std::optional<uint64_t> last_block_;
+  uint64_t last_id_ = 0;
   SyncCounters counters_;
 };
 

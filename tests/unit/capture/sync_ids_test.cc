@@ -47,16 +47,19 @@ TEST(TriggerLedger, LostFramesDoNotShiftLaterIds) {
   EXPECT_EQ(l.pending(), 4u);
 }
 
-// A trigger whose write failed never reached the camera: forgotten, so the
-// next frame is not shifted onto it.
-TEST(TriggerLedger, FailedTriggerIsTakenBack) {
+// A trigger the camera never saw leaves no frame and no block id: the camera's
+// later frames carry its own frame count (what the simulator records as the
+// trigger index), and triggers up to it are retired.
+TEST(TriggerLedger, IdsFollowTheCamerasFrameCount) {
   TriggerLedger l;
   l.Sent(0, 0);
   EXPECT_EQ(l.Arrived(10, 0), std::optional<uint64_t>(0));
   l.Sent(1, 0);
-  l.Unsend(1);
   l.Sent(2, 0);
-  EXPECT_EQ(l.Arrived(11, 0), std::optional<uint64_t>(2));
+  EXPECT_EQ(l.Arrived(11, 0), std::optional<uint64_t>(1));
+  EXPECT_EQ(l.pending(), 1u);
+  l.Unsend(2);  // the write of trigger 2 failed
+  EXPECT_EQ(l.pending(), 0u);
   EXPECT_EQ(l.counters().lost, 0u);
 }
 
@@ -73,7 +76,7 @@ TEST(TriggerLedger, StrayAndBackwardFramesAreMismatchesNeverIds) {
   EXPECT_EQ(l.counters().mismatched, 2u);
   // Re-anchored: the next frame answers the pending trigger 1.
   EXPECT_EQ(l.Arrived(9, 0), std::optional<uint64_t>(1));
-  // Block id jumps by more than the triggers pending: no trustworthy id.
+  // Block id jumps past every trigger sent: no trustworthy id.
   l.Sent(2, 0);
   EXPECT_FALSE(l.Arrived(20, 0).has_value());
   EXPECT_EQ(l.counters().mismatched, 3u);
