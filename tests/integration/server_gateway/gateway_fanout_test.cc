@@ -18,8 +18,11 @@ namespace hullcast::server {
 namespace {
 
 constexpr int kClients = 20;
-constexpr int kRounds = 5;
-constexpr int kFramesPerBlock = 30;  // 1.2 s at 25 fps; 300 frames in all
+constexpr int kRounds = 3;
+// 2 s at 25 fps, 300 frames in all. A block must outlast what the kernel
+// buffers for a client that never reads (~30 frames of 115 KB on loopback)
+// for the gateway queue, and its drop counter, to come into play.
+constexpr int kFramesPerBlock = 50;
 constexpr double kFps = 25.0;
 
 template <typename Pred>
