@@ -1,0 +1,102 @@
+// kill -9 of a recorder mid-session (issue 6, acceptance 5): a forked child
+// runs the real Recorder; the parent publishes frames, confirms each of the
+// first 30 reached the disk (polling the recording, with deadlines), then
+// publishes 10 more and SIGKILLs the child while it records. The recording
+// must open, with its (stale) index, and hold a gap-free, byte-identical
+// prefix of the published frames containing every confirmed one.
+// Own executable: the child is forked before this process touches ZeroMQ.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <zmq.hpp>
+
+#include "core/clock.h"
+#include "core/transport.h"
+#include "server/recorder.h"
+#include "synthetic_mesh.h"
+
+namespace hullcast::server {
+namespace {
+namespace fs = std::filesystem;
+
+size_t RecordsOnDisk(const std::string& dir) {
+  auto r = RecordingReader::Open(dir);
+  return r.ok() ? r->size() : 0;
+}
+
+TEST(RecordingCrash, KillNineLosesAtMostTheFrameInFlight) {
+  const std::string dir = (fs::temp_directory_path() / ("hullcast_rec_crash_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  int pipefd[2];
+  ASSERT_EQ(::pipe(pipefd), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(pipefd[1]);
+    char buf[256] = {};
+    ssize_t n = 0, got = 0;
+    while ((n = ::read(pipefd[0], buf + got, sizeof(buf) - 1 - got)) > 0) got += n;
+    RecorderOptions ro;
+    ro.mesh_endpoint = std::string(buf, static_cast<size_t>(got));
+    ro.out_dir = dir;
+    ro.writer.index_every = 10;
+    Recorder recorder(ro);
+    std::atomic<bool> stop{false};
+    (void)recorder.Run(stop, 60);
+    ::_exit(3);  // only reached if the parent failed to kill us
+  }
+  ::close(pipefd[0]);
+  auto pub = transport::Bind(zmq::socket_type::xpub, "tcp://127.0.0.1:*");
+  ASSERT_TRUE(pub.ok());
+  const std::string ep = transport::LastEndpoint(*pub);
+  ASSERT_EQ(::write(pipefd[1], ep.data(), ep.size()), static_cast<ssize_t>(ep.size()));
+  ::close(pipefd[1]);
+  auto sub = transport::ReceiveFrames(*pub, Deadline(std::chrono::seconds(20)));
+  ASSERT_TRUE(sub.ok()) << "recorder did not subscribe";
+
+  std::vector<std::string> sent;
+  auto publish = [&](int i) {
+    auto frame = testing::SyntheticMeshFrame(i, WallNanos(), testing::SyntheticBody(i, 20, 30));
+    sent.push_back(frame.SerializeAsString());
+    ASSERT_TRUE(transport::SendBytes(*pub, "mesh", sent.back()).ok());
+  };
+  constexpr size_t kConfirmed = 30;
+  for (size_t i = 0; i < kConfirmed; ++i) {
+    publish(static_cast<int>(i));
+    const Deadline d(std::chrono::seconds(10));
+    while (RecordsOnDisk(dir) < i + 1 && !d.Expired()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    ASSERT_EQ(RecordsOnDisk(dir), i + 1) << "frame " << i << " not on disk in time";
+  }
+  for (int i = kConfirmed; i < 40; ++i) publish(i);
+  ASSERT_EQ(::kill(child, SIGKILL), 0);
+  int wstatus = 0;
+  ASSERT_EQ(::waitpid(child, &wstatus, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(wstatus) && WTERMSIG(wstatus) == SIGKILL);
+
+  auto r = RecordingReader::Open(dir);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_TRUE(r->summary().index_found);
+  EXPECT_GE(r->summary().from_index, kConfirmed - 10);  // index rewritten every 10 records
+  ASSERT_GE(r->size(), kConfirmed);
+  ASSERT_LE(r->size(), sent.size());
+  for (size_t i = 0; i < r->size(); ++i) {
+    auto rec = r->Read(i);
+    ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+    EXPECT_EQ(rec->frame_id, i);
+    ASSERT_EQ(rec->payload, sent[i]) << i;
+  }
+  std::printf("recording after kill -9: %zu of %zu published frames (%zu confirmed before the kill), %llu from index, "
+              "%llu recovered by scan, %llu bytes discarded\n",
+              r->size(), sent.size(), kConfirmed, static_cast<unsigned long long>(r->summary().from_index),
+              static_cast<unsigned long long>(r->summary().recovered),
+              static_cast<unsigned long long>(r->summary().discarded_bytes));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hullcast::server
