@@ -3,6 +3,6 @@
 file(GLOB tracking_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(hullcast_tracking STATIC ${tracking_sources})
 target_link_libraries(hullcast_tracking
-  PUBLIC hullcast_core Eigen3::Eigen
+  PUBLIC hullcast_core hullcast_proto Eigen3::Eigen
   PRIVATE embree nanoflann::nanoflann)
 target_include_directories(hullcast_tracking PUBLIC ${PROJECT_SOURCE_DIR})
