@@ -251,10 +251,18 @@ void AravisCamera::Close() {
 }
 
 Status AravisCamera::Trigger() {
-  std::lock_guard<std::mutex> lock(mu_);
-  if (camera_ == nullptr || !acquiring_) return FailedPreconditionError(Describe() + ": not acquiring");
+  ArvCamera* cam = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (camera_ == nullptr || !acquiring_) return FailedPreconditionError(Describe() + ": not acquiring");
+    // The GVCP write runs outside the lock with our own reference: against a
+    // camera that stopped answering it hangs in retries for seconds, and Grab
+    // (which takes the lock) must keep reporting timeouts meanwhile.
+    cam = ARV_CAMERA(g_object_ref(camera_));
+  }
   GError* err = nullptr;
-  arv_camera_software_trigger(camera_, &err);
+  arv_camera_software_trigger(cam, &err);
+  g_object_unref(cam);
   if (err != nullptr) return Fail(UnavailableError(Describe() + ": software trigger: " + TakeError(&err)));
   triggers_.fetch_add(1, std::memory_order_relaxed);
   return Status::Ok();

@@ -295,12 +295,14 @@ struct CaptureDaemon::Impl {
       {
         std::lock_guard<std::mutex> lock(c.mu);
         c.ledger.Sent(static_cast<uint64_t>(n), t);
+        // Overdue from the attempt: a camera that is away makes the write itself
+        // hang in GVCP retries and fail, and must still be reported within 1 s.
+        if (c.overdue_since == 0) c.overdue_since = t;
       }
       Status s = c.device->Trigger();
       std::lock_guard<std::mutex> lock(c.mu);
       if (s.ok()) {
         ++c.health.triggers;
-        if (c.overdue_since == 0) c.overdue_since = t;
       } else {
         c.ledger.Unsend(static_cast<uint64_t>(n));
         c.health.last_error = s.ToString();

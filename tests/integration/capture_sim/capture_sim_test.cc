@@ -18,6 +18,7 @@
 #include "capture/aravis_camera.h"
 #include "capture/capture_daemon.h"
 #include "core/transport.h"
+#include "proto/convert.h"
 #include "proto/messages.h"
 #include "simulator/gv_server.h"
 #include "simulator/studio.h"
@@ -35,23 +36,24 @@ Status EnsureAliases(const std::vector<std::string>& addresses) {
   return sim::CheckInterfaceAddresses(addresses);
 }
 
-// Rasterises published polygons (pixel-centre convention of core/camera.h, the
-// same as OpenCV's integer coordinates) with 8 bits of sub-pixel precision.
+// Rasterises published polygons by testing each pixel centre (core/camera.h
+// convention: pixel (x, y)'s centre is (x, y)) against them: the exact area
+// semantics of the crack boundary (cv::fillPoly would add the boundary pixels).
 cv::Mat Rasterise(const v1::SilhouetteFrame& f) {
   cv::Mat m = cv::Mat::zeros(static_cast<int>(f.height()), static_cast<int>(f.width()), CV_8UC1);
-  auto ring = [](const v1::Ring& r) {
-    std::vector<cv::Point> pts;
-    for (int i = 0; i + 1 < r.xy_size(); i += 2) {
-      pts.emplace_back(static_cast<int>(std::lround(r.xy(i) * 256.0)), static_cast<int>(std::lround(r.xy(i + 1) * 256.0)));
+  auto sil = proto::SilhouetteFromProto(f);
+  if (!sil.ok()) return m;
+  for (const auto& p : *sil) {
+    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+    for (const auto& q : p.outer) {
+      x0 = std::min(x0, q.x()); y0 = std::min(y0, q.y());
+      x1 = std::max(x1, q.x()); y1 = std::max(y1, q.y());
     }
-    return pts;
-  };
-  for (const auto& p : f.polygons()) {
-    std::vector<std::vector<cv::Point>> outer = {ring(p.outer())};
-    cv::fillPoly(m, outer, cv::Scalar(255), cv::LINE_8, 8);
-    std::vector<std::vector<cv::Point>> holes;
-    for (const auto& h : p.holes()) holes.push_back(ring(h));
-    if (!holes.empty()) cv::fillPoly(m, holes, cv::Scalar(0), cv::LINE_8, 8);
+    for (int y = std::max(0, static_cast<int>(std::floor(y0))); y <= std::min(m.rows - 1, static_cast<int>(std::ceil(y1))); ++y) {
+      for (int x = std::max(0, static_cast<int>(std::floor(x0))); x <= std::min(m.cols - 1, static_cast<int>(std::ceil(x1))); ++x) {
+        if (Contains(p, Eigen::Vector2d(x, y))) m.at<uint8_t>(y, x) = 255;
+      }
+    }
   }
   return m;
 }
@@ -143,6 +145,7 @@ class CaptureSim : public ::testing::Test {
     CaptureOptions o;
     o.background_dir = dir_.string();
     o.background.adaptation_rate = 0;  // the test compares against a fixed truth
+    o.background.mode = BackgroundMode::kCombined;  // green stage: shadows on the key stay background
     return o;
   }
 
@@ -167,7 +170,7 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   constexpr int kCameras = 8, kTriggers = 300;
   Serve(kCameras, 20);
   ASSERT_NE(server_, nullptr);
-  LearnBackgrounds({});
+  LearnBackgrounds(Options().background);
   auto daemon = CaptureDaemon::Create(Config(), "", Options());
   ASSERT_TRUE(daemon.ok()) << daemon.status().ToString();
   auto sub = transport::Connect(zmq::socket_type::sub, (*daemon)->capture_endpoint());
@@ -262,7 +265,7 @@ TEST_F(CaptureSim, CameraAwayFiveSecondsIsDownWithinOneSecondOthersKeepRate) {
   faults.outages = {{2, 4.0, 5.0, sim::OutageMode::kLink}};
   Serve(kCameras, 30, faults);
   ASSERT_NE(server_, nullptr);
-  LearnBackgrounds({});
+  LearnBackgrounds(Options().background);
   auto daemon = CaptureDaemon::Create(Config(), "", Options());
   ASSERT_TRUE(daemon.ok()) << daemon.status().ToString();
   auto sub = transport::Connect(zmq::socket_type::sub, (*daemon)->capture_endpoint());
@@ -363,7 +366,7 @@ TEST_F(CaptureSim, GarbageInIsCountedAndTheDaemonKeepsRunning) {
   constexpr int kCameras = 6;
   Serve(kCameras, 12);
   ASSERT_NE(server_, nullptr);
-  LearnBackgrounds({});
+  LearnBackgrounds(Options().background);
   StudioConfig config = Config();
   config.cameras[1].pixel_format = "Mono16";
   sim::GvServer* server = server_.get();
