@@ -178,19 +178,31 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   ASSERT_TRUE((*daemon)->Start().ok());
 
   std::map<uint64_t, std::map<std::string, v1::SilhouetteFrame>> by_id;
+  // Until every camera has published past trigger 300: a simulated camera that
+  // is busy rendering on this loaded machine ignores a trigger now and then
+  // (Aravis' fake camera keeps one pending trigger), and then shows — and is
+  // published under — its own frame count, which trails the room's triggers.
+  std::map<std::string, uint64_t> newest;
+  auto min_newest = [&] {
+    uint64_t m = newest.size() < static_cast<size_t>(kCameras) ? 0 : UINT64_MAX;
+    for (const auto& [id, n] : newest) m = std::min(m, n);
+    return m;
+  };
   uint64_t max_id = 0;
   Deadline deadline(150s);
-  while (!deadline.Expired() && max_id < kTriggers + 5) {
+  while (!deadline.Expired() && min_newest() < kTriggers) {
     auto m = transport::ReceiveMessage<v1::SilhouetteFrame>(*sub, 1000ms);
     if (!m.ok()) continue;
     ASSERT_EQ(m->topic, m->message.camera_id());
     ASSERT_TRUE(proto::Validate(m->message).ok());
+    newest[m->topic] = std::max<uint64_t>(newest[m->topic], m->message.frame_id());
     max_id = std::max<uint64_t>(max_id, m->message.frame_id());
     auto [it, fresh] = by_id[m->message.frame_id()].emplace(m->topic, m->message);
     EXPECT_TRUE(fresh) << "camera " << m->topic << " published frame " << m->message.frame_id() << " twice";
   }
   (*daemon)->Stop();
-  ASSERT_GE(max_id, static_cast<uint64_t>(kTriggers)) << "fewer than 300 triggers in time";
+  ASSERT_GE(min_newest(), static_cast<uint64_t>(kTriggers)) << "fewer than 300 frames from some camera in time";
+  std::printf("capture_sim: the room fired %llu triggers meanwhile\n", static_cast<unsigned long long>(max_id + 1));
 
   // Trigger record: per camera, trigger index → entry.
   std::vector<std::map<int64_t, sim::TriggerEntry>> record(kCameras);
