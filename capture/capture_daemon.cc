@@ -375,7 +375,6 @@ struct CaptureDaemon::Impl {
       std::optional<uint64_t> id;
       {
         std::lock_guard<std::mutex> lock(c.mu);
-        c.overdue_since = options.trigger == TriggerMode::kSoftware ? 0 : now;
         down_since_mono = 0;
         if (!c.health.up) {
           c.health.up = true;
@@ -390,6 +389,9 @@ struct CaptureDaemon::Impl {
           // well below the slot tolerance at studio rates.
           id = c.slotter->Assign(frame.host_wall_ns);
         }
+        // Still waiting for frames of triggers already sent (one may hang in
+        // GVCP retries, so no new attempt restarts the timer): overdue from now.
+        c.overdue_since = options.trigger != TriggerMode::kSoftware || c.ledger.pending() > 0 ? now : 0;
         const auto& k = options.trigger == TriggerMode::kSoftware ? c.ledger.counters() : c.slotter->counters();
         c.dropped_since_publish += (k.lost + k.mismatched) - before;
         c.health.last_frame_wall_ns = frame.host_wall_ns;
