@@ -18,6 +18,17 @@ Status ControlOptions::Validate() const {
   return writer.Validate();
 }
 
+ControlOptions ControlOptions::FromConfig(const StudioConfig& config) {
+  ControlOptions o;
+  o.control_endpoint = config.endpoints.control;
+  o.token = config.security.control_token;
+  o.health_endpoint = config.endpoints.health_pub;
+  o.mesh_endpoint = config.endpoints.mesh_pub;
+  o.track_endpoint = config.endpoints.track_pub;
+  o.record_health_endpoint = config.endpoints.health_pub;
+  return o;
+}
+
 struct ControlServer::Impl {
   std::optional<zmq::socket_t> router, health, commands;
   std::map<std::string, v1::CameraHealth> cameras;  // latest per camera id

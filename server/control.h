@@ -30,6 +30,7 @@
 #include <string>
 #include <thread>
 
+#include "core/config.h"
 #include "core/status.h"
 #include "proto/hullcast.pb.h"
 #include "server/recorder.h"
@@ -45,6 +46,9 @@ struct ControlOptions {
   std::string mesh_endpoint, track_endpoint, record_health_endpoint;
   RecordWriterOptions writer;
   Status Validate() const;
+  // control, token, health and recorded streams from the studio config; the
+  // capture command endpoint keeps its default (the config has no field yet).
+  static ControlOptions FromConfig(const StudioConfig& config);
 };
 
 struct ControlCounters {

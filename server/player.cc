@@ -72,6 +72,7 @@ Status Player::Run(const std::atomic<bool>& stop) {
   do {
     const int64_t start_mono = MonotonicNanos();
     int64_t first_wall = 0;
+    bool have_first = false;  // the first record actually published sets the time origin
     for (uint64_t i = options_.first; i < last && !stop.load(); ++i) {
       Result<Record> rec = reader.Read(i);
       if (!rec.ok()) {
@@ -86,7 +87,10 @@ Status Player::Run(const std::atomic<bool>& stop) {
         ++summary_.skipped;
         continue;
       }
-      if (i == options_.first) first_wall = rec->wall_ns;
+      if (!have_first) {
+        first_wall = rec->wall_ns;
+        have_first = true;
+      }
       if (!options_.fast) {
         // Real time: the record is due at its wall_ns offset from the first.
         const int64_t due = start_mono + (rec->wall_ns - first_wall);

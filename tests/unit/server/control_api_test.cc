@@ -202,5 +202,19 @@ TEST_F(ControlApiTest, ListCamerasFromHealthAndForwardedCommands) {
   EXPECT_GE(server_->counters().forwarded, 2u);
 }
 
+TEST(ControlOptions, FromConfig) {
+  StudioConfig config = DefaultStudioConfig();
+  config.security.control_token = "tok";
+  const auto o = ControlOptions::FromConfig(config);
+  EXPECT_EQ(o.control_endpoint, config.endpoints.control);
+  EXPECT_EQ(o.token, "tok");
+  EXPECT_EQ(o.health_endpoint, config.endpoints.health_pub);
+  EXPECT_EQ(o.mesh_endpoint, config.endpoints.mesh_pub);
+  EXPECT_TRUE(o.Validate().ok());
+  ControlOptions bad = o;
+  bad.control_endpoint.clear();
+  EXPECT_FALSE(bad.Validate().ok());
+}
+
 }  // namespace
 }  // namespace hullcast::server
