@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -200,6 +201,32 @@ TEST(Tracker, DegenerateMeshGivesAWarningAndTrackingContinues) {
   for (const auto& s : again.segments) now.insert(s.id);
   EXPECT_EQ(now, ids);
   EXPECT_FALSE(again.summary.degenerate);
+}
+
+// A 1.8 m stick figure walking 1 cm per frame: ids stay, no re-segmentation.
+// Prints the per-frame times (first frame: segmentation; later: ICP + cover).
+TEST(Tracker, StickFigureTranslatingKeepsItsSegments) {
+  const TriangleMesh base = testing::MeshCapsuleUnion(testing::StickFigure(), 0.025);
+  auto tracker = Tracker::Create(TrackerOptions{});
+  ASSERT_TRUE(tracker.ok());
+  TrackerFrame first = tracker->Track(base, FrameId(0));
+  std::printf("stick figure: %zu vertices; frame 0: %s\n", base.num_vertices(), first.summary.ToString().c_str());
+  ASSERT_GE(first.segments.size(), 3u);
+  std::set<uint32_t> ids;
+  for (const auto& s : first.segments) ids.insert(s.id);
+  for (int k = 1; k <= 4; ++k) {
+    TriangleMesh mesh = base;
+    for (auto& p : mesh.positions) p += Eigen::Vector3d(0.01 * k, 0.0, 0.0);
+    TrackerFrame f = tracker->Track(mesh, FrameId(k));
+    std::printf("frame %d: %s\n", k, f.summary.ToString().c_str());
+    EXPECT_EQ(f.summary.new_segments, 0u);
+    std::set<uint32_t> now;
+    for (const auto& s : f.segments) {
+      now.insert(s.id);
+      EXPECT_LT((s.frame_from_seed.translation - Eigen::Vector3d(0.01 * k, 0, 0)).norm(), 0.01) << "segment " << s.id;
+    }
+    EXPECT_EQ(now, ids);
+  }
 }
 
 TEST(Tracker, OptionsValidate) {
