@@ -96,7 +96,13 @@ int RunStudio(const StudioArgs& a, const CommandContext& ctx) {
   add("serve", {"serve"});
   add("recon", {"recon", "--role", "all"});
   add("track", {"track"});
-  add("capture", {"capture"});
+  // A simulated room opens on an empty stage (sim.empty_frames): the capture
+  // daemon learns its background from the first capture.learn_frames of it.
+  std::vector<std::string> capture_args = {"capture"};
+  if (room.sim.IsMap() && room.sim["empty_frames"] && room.sim["empty_frames"].as<int>(0) > 0) {
+    capture_args.push_back("--learn-background");
+  }
+  add("capture", capture_args);
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

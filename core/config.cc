@@ -44,7 +44,13 @@ sim:
   width: 640
   height: 480
   frame_rate: 25
-capture: {}
+  # The first 50 frames show the empty stage, as a real room records before the
+  # performers walk in: the capture daemon learns its background from them.
+  empty_frames: 50
+capture:
+  learn_frames: 20
+  # Green screen with shadows: chroma key and the statistical model together.
+  background: {mode: combined}
 recon: {}
 tracking: {}
 server: {}

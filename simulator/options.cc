@@ -37,6 +37,8 @@ Status SimOptions::Validate() const {
   if (!(gain_db >= -20 && gain_db <= 40)) return InvalidArgumentError("sim.gain_db: must be in [-20, 40]");
   if (!(actor_height >= 0.8 && actor_height <= 2.2))
     return InvalidArgumentError("sim.actor_height: " + std::to_string(actor_height) + " is not in [0.8, 2.2] m");
+  if (empty_frames < 0)
+    return InvalidArgumentError("sim.empty_frames: " + std::to_string(empty_frames) + " is negative");
   if (!(mesh_step >= 0.015 && mesh_step <= 0.08))
     return InvalidArgumentError("sim.mesh_step: " + std::to_string(mesh_step) + " is not in [0.015, 0.08] m");
   return Status::Ok();
@@ -63,6 +65,7 @@ Result<SimOptions> SimOptions::FromYaml(const YAML::Node& node, const std::strin
   HC_RETURN_IF_ERROR(ReadOptional(node, "gain_db", where, &o.gain_db));
   HC_RETURN_IF_ERROR(ReadOptional(node, "actor_height", where, &o.actor_height));
   HC_RETURN_IF_ERROR(ReadOptional(node, "mesh_step", where, &o.mesh_step));
+  HC_RETURN_IF_ERROR(ReadOptional(node, "empty_frames", where, &o.empty_frames));
   const YAML::Node heights = node["ring_heights"];
   if (heights.IsDefined() && !heights.IsNull()) {
     if (!heights.IsSequence()) return InvalidArgumentError(where + ": ring_heights: expected a list of numbers");

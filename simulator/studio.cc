@@ -1,5 +1,7 @@
 #include "simulator/studio.h"
 
+#include <algorithm>
+
 #include <cstdio>
 #include <deque>
 #include <future>
@@ -50,8 +52,19 @@ struct Studio::Impl {
       }
     }
     if (build) {
-      const double t = static_cast<double>(index) / options.frame_rate;
-      promise.set_value(renderer->Build(index, scene->Pose(t)));
+      const int64_t performance_index = std::max<int64_t>(0, index - options.empty_frames);
+      const double t = static_cast<double>(performance_index) / options.frame_rate;
+      PosedScene posed = scene->Pose(t);
+      if (index < options.empty_frames) {
+        // Empty stage: lift everything 10 km, above every camera's frustum and
+        // outside the path from the stage to the key light.
+        const Eigen::Vector3d lift(0, 0, 1e4);
+        for (auto& p : posed.positions) p += lift;
+        for (auto& actor : posed.bones)
+          for (Rigid3d& b : actor) b.translation += lift;
+        for (Rigid3d& p : posed.props) p.translation += lift;
+      }
+      promise.set_value(renderer->Build(index, std::move(posed)));
     }
     return entry.get();
   }

@@ -47,6 +47,11 @@ struct SimOptions {
   double gain_db = 0;           // brightness and noise scale with 10^(gain/20)
   double actor_height = 1.75;   // m; e.g. 1.2 for a child (all actors scale with it)
   double mesh_step = 0.04;      // m, grid step of the actor surface extraction (~10k triangles per adult)
+  // Frames of the empty stage before the performance starts (frame `empty_frames`
+  // shows the motion's instant 0): what a capture room records first to learn
+  // its background model (§1.2.1). The actors are moved far above every
+  // camera's view meanwhile, so masks are empty and no shadow falls.
+  int empty_frames = 0;
 
   Status Validate() const;
   // Missing keys keep their defaults; errors name `where` and the key. Keys other

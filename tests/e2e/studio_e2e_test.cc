@@ -43,7 +43,8 @@ std::string RoomYaml(int base_port, int first_address) {
     y << "  - {id: " << id << ", backend: aravis, host: local, address: 127.0.0." << first_address + i
       << ", serial: " << serial << "}\n";
   }
-  y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: 320, height: 240, frame_rate: 25}\n";
+  y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: 320, height: 240, frame_rate: 25, empty_frames: 50}\n";
+  y << "capture: {learn_frames: 20, background: {mode: combined}}\n";
   return y.str();
 }
 
