@@ -85,6 +85,10 @@ int Run(const SimArgs& a, const CommandContext& ctx) {
     return 2;
   }
   sim::ApplyRendererFaults(*faults, &*options);
+  // The empty-stage opening (sim.empty_frames) is what a live room serves its
+  // capture hosts to learn backgrounds; datasets and contact sheets show the
+  // performance from its first instant, so frame i keeps meaning instant i.
+  if (!a.serve) options->empty_frames = 0;
   if (!a.motion.empty()) options->motion = a.motion;
   if (a.seed >= 0) options->seed = static_cast<uint64_t>(a.seed);
   if (Status st = options->Validate(); !st.ok()) {

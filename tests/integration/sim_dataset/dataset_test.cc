@@ -46,6 +46,9 @@ TEST(SimDatasetTest, CliDatasetMatchesIndependentRasteriser) {
   // What the default room is: the embedded config's sim section.
   auto options = SimOptions::FromYaml(DefaultStudioConfig().sim, "default: sim");
   ASSERT_TRUE(options.ok()) << options.status().ToString();
+  // `hullcast sim --out` ignores the default room's empty-stage opening (a --serve
+  // feature), so the library studio it is compared with does too.
+  options->empty_frames = 0;
   const int cameras = options->num_cameras;
 
   // `cam*.txt` matches only the matrices; `mask*.png` only the masks.
