@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 
 constexpr int kFrames = 500;
 
-std::string RoomYaml(int base_port, int first_address) {
+std::string RoomYaml(int base_port, int first_address, const std::string& background_dir) {
   std::ostringstream y;
   y << "room: e2e\nframe_rate: 25\nendpoints:\n";
   const char* names[] = {"capture_pub", "assembler_push", "sequencer_pull", "mesh_pub", "track_pub",
@@ -44,7 +44,7 @@ std::string RoomYaml(int base_port, int first_address) {
       << ", serial: " << serial << "}\n";
   }
   y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: 320, height: 240, frame_rate: 25, empty_frames: 50}\n";
-  y << "capture: {learn_frames: 20, background: {mode: combined}}\n";
+  y << "capture: {learn_frames: 20, background_dir: '" << background_dir << "', background: {mode: combined}}\n";
   return y.str();
 }
 
@@ -73,7 +73,7 @@ TEST(StudioE2E, NativeClientReceivesFramesInOrder) {
   const fs::path dir = fs::path(HULLCAST_BINARY_DIR) / "e2e-studio";
   fs::create_directories(dir);
   const std::string config = (dir / "room.yaml").string();
-  std::ofstream(config) << RoomYaml(17100, 30);
+  std::ofstream(config) << RoomYaml(17100, 30, (dir / "backgrounds").string());
   const std::string log = (dir / "studio.log").string();
 
   transport::SocketOptions so;
