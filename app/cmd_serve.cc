@@ -25,6 +25,10 @@ struct ServeArgs {
 };
 
 int RunServe(const ServeArgs& a, const CommandContext& ctx) {
+  // Before anything can announce the gateway (its start-up log line names the
+  // endpoints), so a SIGTERM right after it still shuts down cleanly.
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
   auto config = LoadStudioConfig(path);
   if (!config.ok()) {
@@ -44,8 +48,6 @@ int RunServe(const ServeArgs& a, const CommandContext& ctx) {
     return 1;
   }
   server::Gateway& gw = *gateway.value();
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
   // Printed first: `hullcast studio` and users wait for this line.
   std::cout << "hullcast serve: viewer " << gw.url() << "  native clients " << gw.client_pub_endpoint()
             << std::endl;
