@@ -48,7 +48,7 @@ Figures RunEncoding(const std::string& encoding, int frames, int rings, int segm
   Deadline warm(std::chrono::seconds(10));
   while (pool.MeshCount(0) == 0 && !warm.Expired()) {
     (void)transport::Send(upstream.value(), "mesh", testing::SyntheticMeshFrame(id++, WallNanos(), meshes[0]));
-    std::this_thread::sleep_for(std::chrono::milliseconds(40));
+    std::this_thread::sleep_for(std::chrono::milliseconds(40));  // warm-up frames at 25 fps until the client sees one
   }
   const uint64_t first = id;
   auto next = std::chrono::steady_clock::now();
@@ -59,7 +59,7 @@ Figures RunEncoding(const std::string& encoding, int frames, int rings, int segm
   }
   Deadline drain(std::chrono::seconds(3));
   while (!drain.Expired() && pool.Snapshot(0).frame_ids.back() < id - 1)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling interval inside the drain deadline
   const auto rec = pool.Snapshot(0);
   std::vector<double> lat;
   double bytes = 0;

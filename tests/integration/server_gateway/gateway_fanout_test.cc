@@ -30,7 +30,7 @@ bool PollUntil(std::chrono::milliseconds budget, Pred pred) {
   Deadline d(budget);
   while (!d.Expired()) {
     if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling interval inside the deadline
   }
   return pred();
 }

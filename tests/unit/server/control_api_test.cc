@@ -137,7 +137,7 @@ TEST_F(ControlApiTest, StartStopRecordingRecordsTheMeshStream) {
   while (!d.Expired()) {
     auto rr = RecordingReader::Open(dir);
     if (rr.ok() && rr->size() == sent.size()) break;
-    std::this_thread::sleep_for(2ms);
+    std::this_thread::sleep_for(2ms);  // polling interval inside the deadline
   }
   v1::ControlRequest stop;
   stop.mutable_stop_recording();

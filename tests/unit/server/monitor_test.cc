@@ -119,7 +119,7 @@ TEST(Monitor, CountsJsonLinesAndStops) {
   while (!done && !d.Expired()) {
     ASSERT_TRUE(transport::Send(pub.value(), "mesh", testing::SyntheticMeshFrame(++id, WallNanos(), mesh)).ok());
     ASSERT_TRUE(transport::SendBytes(pub.value(), "track-not-subscribed", "x").ok());
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // publisher pacing (100 Hz) until the monitor is done or the deadline
   }
   stop = true;
   t.join();
