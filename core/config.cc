@@ -81,18 +81,6 @@ Status ReadScalar(const YAML::Node& parent, const std::string& key, const std::s
   return Status::Ok();
 }
 
-Status CheckKnownKeys(const YAML::Node& map, const std::set<std::string>& known, const std::string& where) {
-  for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
-    if (!known.count(key)) {
-      std::string list;
-      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      return InvalidArgumentError(where + ": unknown key '" + key + "' (known: " + list + ")");
-    }
-  }
-  return Status::Ok();
-}
-
 Status ParseEndpoints(const YAML::Node& node, const std::string& where, Endpoints* e) {
   if (!node.IsDefined() || node.IsNull()) return Status::Ok();
   if (!node.IsMap()) return InvalidArgumentError(where + ": expected a map, got " + Repr(node));
@@ -166,6 +154,18 @@ bool LooksLikeZmqEndpoint(const std::string& e) {
 }
 
 }  // namespace
+
+Status CheckKnownKeys(const YAML::Node& map, const std::set<std::string>& known, const std::string& where) {
+  for (const auto& kv : map) {
+    const std::string key = kv.first.as<std::string>();
+    if (!known.count(key)) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      return InvalidArgumentError(where + ": unknown key '" + key + "' (known: " + list + ")");
+    }
+  }
+  return Status::Ok();
+}
 
 template <typename T>
 Status ReadOptional(const YAML::Node& section, const std::string& key, const std::string& where, T* out) {

@@ -5,6 +5,7 @@
 // 8-camera room on loopback with the endpoints of DESIGN.md §2.
 #pragma once
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,10 @@ StudioConfig DefaultStudioConfig();
 Result<StudioConfig> ParseStudioConfig(const std::string& yaml_text, const std::string& source);
 // Reads and parses a file; an empty path gives the embedded default.
 Result<StudioConfig> LoadStudioConfig(const std::string& path);
+
+// Refuses a key of `map` that is not in `known`, naming `where` and listing the
+// known keys (typos in a stage section would otherwise be silently ignored).
+Status CheckKnownKeys(const YAML::Node& map, const std::set<std::string>& known, const std::string& where);
 
 // Helpers for stage sections: read an optional scalar with a typed error that
 // names source, key path and value.

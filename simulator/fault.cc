@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "core/config.h"
 #include "simulator/studio.h"
 
 namespace hullcast::sim {
@@ -26,18 +27,6 @@ Status Read(const YAML::Node& map, const std::string& key, const std::string& wh
     *out = n.as<T>();
   } catch (const YAML::Exception&) {
     return InvalidArgumentError(where + "." + key + ": cannot read " + Repr(n));
-  }
-  return Status::Ok();
-}
-
-Status CheckKeys(const YAML::Node& map, const std::set<std::string>& known, const std::string& where) {
-  for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
-    if (!known.count(key)) {
-      std::string list;
-      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      return InvalidArgumentError(where + ": unknown key '" + key + "' (known: " + list + ")");
-    }
   }
   return Status::Ok();
 }
@@ -106,7 +95,7 @@ Result<FaultOptions> FaultOptions::FromYaml(const YAML::Node& sim_section, const
   const std::string w = where + ": sim.faults";
   if (!node.IsDefined() || node.IsNull()) return f;
   if (!node.IsMap()) return InvalidArgumentError(w + ": expected a map, got " + Repr(node));
-  HC_RETURN_IF_ERROR(CheckKeys(node, {"seed", "drop_rate", "timestamp_jitter_us", "outages", "flicker",
+  HC_RETURN_IF_ERROR(CheckKnownKeys(node, {"seed", "drop_rate", "timestamp_jitter_us", "outages", "flicker",
                                       "shadow_strength"}, w));
   HC_RETURN_IF_ERROR(Read(node, "seed", w, &f.seed));
   HC_RETURN_IF_ERROR(Read(node, "drop_rate", w, &f.drop_rate));
@@ -125,7 +114,7 @@ Result<FaultOptions> FaultOptions::FromYaml(const YAML::Node& sim_section, const
       const std::string wi = w + ".outages[" + std::to_string(i) + "]";
       const YAML::Node o = outages[i];
       if (!o.IsMap()) return InvalidArgumentError(wi + ": expected a map, got " + Repr(o));
-      HC_RETURN_IF_ERROR(CheckKeys(o, {"camera", "at_s", "duration_s", "mode"}, wi));
+      HC_RETURN_IF_ERROR(CheckKnownKeys(o, {"camera", "at_s", "duration_s", "mode"}, wi));
       OutageFault out;
       HC_RETURN_IF_ERROR(Read(o, "camera", wi, &out.camera));
       HC_RETURN_IF_ERROR(Read(o, "at_s", wi, &out.at_s));
