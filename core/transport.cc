@@ -1,8 +1,10 @@
 #include "core/transport.h"
 
+#include <algorithm>
 #include <climits>
 #include <mutex>
 #include <stdexcept>
+#include <vector>
 
 #include <google/protobuf/stubs/logging.h>
 
@@ -207,6 +209,21 @@ Result<zmq::socket_t> MakeSocket(zmq::socket_type type, const Endpoint& endpoint
   HC_RETURN_IF_ERROR(options.Validate());
   HC_ASSIGN_OR_RETURN(Endpoint checked, Endpoint::Parse(endpoint.address, endpoint.attach));
   if (checked.attach != endpoint.attach) return InvalidArgumentError("endpoint prefix conflicts with attach");
+  // A connecting socket may name several peers, comma-separated: an assembler's
+  // SUB connects to the PUB of every capture host, a gateway's to every host's
+  // health stream (ZeroMQ fair-queues them). A socket binds one address only.
+  std::vector<std::string> addresses;
+  for (size_t begin = 0; begin <= checked.address.size();) {
+    const size_t comma = std::min(checked.address.find(',', begin), checked.address.size());
+    addresses.push_back(checked.address.substr(begin, comma - begin));
+    begin = comma + 1;
+  }
+  for (const std::string& address : addresses) {
+    HC_RETURN_IF_ERROR(Endpoint::Parse(address, checked.attach).status());
+  }
+  if (checked.attach == Attach::kBind && addresses.size() > 1) {
+    return InvalidArgumentError("bind " + checked.address + ": a socket binds one address, not a list");
+  }
   try {
     zmq::socket_t socket(Context(), type);
     socket.set(zmq::sockopt::sndhwm, options.send_hwm);
@@ -238,7 +255,7 @@ Result<zmq::socket_t> MakeSocket(zmq::socket_type type, const Endpoint& endpoint
     if (checked.attach == Attach::kBind) {
       socket.bind(checked.address);
     } else {
-      socket.connect(checked.address);
+      for (const std::string& address : addresses) socket.connect(address);
     }
     return socket;
   } catch (const zmq::error_t& e) {

@@ -114,6 +114,8 @@ enum class Attach { kBind, kConnect };
 
 // "@tcp://127.0.0.1:7100" binds, ">tcp://host:7100" connects (the CZMQ
 // convention, handy in configs); without a prefix, `default_attach` applies.
+// A connecting endpoint may list several peers, comma-separated
+// ("tcp://10.0.0.11:7100,tcp://10.0.0.12:7100"): the socket connects to each.
 struct Endpoint {
   Attach attach = Attach::kConnect;
   std::string address;  // tcp://, ipc:// or inproc://

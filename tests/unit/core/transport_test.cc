@@ -1,5 +1,6 @@
 #include "core/transport.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <string>
@@ -119,6 +120,35 @@ TEST(Sockets, BindLoopbackWildcardReportsActualEndpoint) {
   SocketOptions nodrop;
   nodrop.pub_nodrop = true;
   EXPECT_EQ(Bind(zmq::socket_type::push, "inproc://nodrop-push", nodrop).status().code(), StatusCode::kInvalidArgument);
+}
+
+// Several capture hosts publish to one assembler: its SUB connects to a
+// comma-separated list of PUBs and hears every one of them.
+TEST(Sockets, ConnectsToEveryPeerOfAList) {
+  auto pub_a = Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*");
+  auto pub_b = Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*");
+  ASSERT_TRUE(pub_a.ok() && pub_b.ok());
+  const std::string list = LastEndpoint(*pub_a) + "," + LastEndpoint(*pub_b);
+  auto sub = Connect(zmq::socket_type::sub, list);
+  ASSERT_TRUE(sub.ok()) << sub.status().ToString();
+  ASSERT_TRUE(AwaitSubscription(*pub_a, *sub, "a"));
+  ASSERT_TRUE(AwaitSubscription(*pub_b, *sub, "b"));
+  ASSERT_TRUE(SendBytes(*pub_a, "a", "from a").ok());
+  ASSERT_TRUE(SendBytes(*pub_b, "b", "from b").ok());
+  std::vector<std::string> got;
+  while (got.size() < 2) {
+    auto r = Receive(*sub, 5000ms);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    if (r->bytes() != "probe") got.push_back(std::string(r->bytes()));
+  }
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got, (std::vector<std::string>{"from a", "from b"}));
+  // A list cannot be bound, and every element must be an endpoint.
+  auto bind_list = Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*,tcp://127.0.0.1:*");
+  ASSERT_FALSE(bind_list.ok());
+  EXPECT_THAT(bind_list.status().message(), HasSubstr("binds one address"));
+  EXPECT_FALSE(Connect(zmq::socket_type::sub, LastEndpoint(*pub_a) + ",bogus").ok());
+  EXPECT_FALSE(Connect(zmq::socket_type::sub, LastEndpoint(*pub_a) + ",").ok());
 }
 
 TEST_P(TransportTest, TopicFilteringIsByPrefix) {
