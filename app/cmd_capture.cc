@@ -31,7 +31,13 @@ struct CaptureArgs {
 
 int Run(const CaptureArgs& a, const CommandContext& ctx) {
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
-  auto config = LoadStudioConfig(path);
+  auto room = LoadStudioConfig(path);
+  if (!room.ok()) {
+    std::cerr << "hullcast capture: " << room.status().ToString() << "\n";
+    return 2;
+  }
+  // The endpoints as this capture host sees them (hosts[].endpoints).
+  auto config = room->ForHost(a.host);
   if (!config.ok()) {
     std::cerr << "hullcast capture: " << config.status().ToString() << "\n";
     return 2;

@@ -140,10 +140,15 @@ Status ParseHosts(const YAML::Node& node, const std::string& where, std::vector<
     const std::string w = where + "[" + std::to_string(i) + "]";
     const YAML::Node h = node[i];
     if (!h.IsMap()) return InvalidArgumentError(w + ": expected a map, got " + Repr(h));
-    HC_RETURN_IF_ERROR(CheckKnownKeys(h, {"name", "address"}, w));
+    HC_RETURN_IF_ERROR(CheckKnownKeys(h, {"name", "address", "endpoints"}, w));
     HostConfig host;
     HC_RETURN_IF_ERROR(ReadScalar(h, "name", w, &host.name));
     HC_RETURN_IF_ERROR(ReadScalar(h, "address", w, &host.address));
+    if (h["endpoints"].IsDefined() && !h["endpoints"].IsNull()) {
+      Endpoints scratch;  // checks keys and values now, applied by ForHost
+      HC_RETURN_IF_ERROR(ParseEndpoints(h["endpoints"], w + ".endpoints", &scratch));
+      host.endpoints = YAML::Clone(h["endpoints"]);
+    }
     hosts->push_back(host);
   }
   return Status::Ok();
@@ -233,6 +238,18 @@ Status StudioConfig::Validate() const {
     }
   }
   return Status::Ok();
+}
+
+Result<StudioConfig> StudioConfig::ForHost(const std::string& name) const {
+  if (name.empty() || hosts.empty()) return *this;  // no host list: every daemon sees the room-wide endpoints
+  for (const HostConfig& h : hosts) {
+    if (h.name != name) continue;
+    StudioConfig out = *this;
+    HC_RETURN_IF_ERROR(ParseEndpoints(h.endpoints, Where(source, "hosts." + name + ".endpoints"), &out.endpoints));
+    HC_RETURN_IF_ERROR(out.Validate());
+    return out;
+  }
+  return NotFoundError(Where(source, "hosts") + ": no host named '" + name + "'");
 }
 
 const char* DefaultStudioYaml() { return kDefaultYaml; }

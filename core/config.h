@@ -52,6 +52,11 @@ struct CameraConfig {
 struct HostConfig {
   std::string name;
   std::string address;
+  // Endpoints seen from this host, over the room-wide ones (same keys as
+  // `endpoints:`). A capture host binds its own capture_pub and health_pub on
+  // its address while the assembler and the gateway connect to the list of all
+  // of them (core/transport.h: comma-separated peers).
+  YAML::Node endpoints;
 };
 
 struct StudioConfig {
@@ -68,6 +73,10 @@ struct StudioConfig {
 
   // Names the offending key and value: "studio.yaml: cameras[3].backend: 'gige' is not one of aravis, v4l2, sim".
   Status Validate() const;
+  // The config as daemons of host `name` see it: that host's endpoint
+  // overrides applied. NotFound when `hosts` is not empty and no host has that
+  // name; an empty name or an empty host list returns the config unchanged.
+  Result<StudioConfig> ForHost(const std::string& name) const;
 };
 
 // The embedded default room as YAML text (also written by `hullcast studio --print-config`).

@@ -89,5 +89,37 @@ TEST(ConfigTest, StageSectionsAreKeptForTheirStage) {
   EXPECT_THAT(s.message(), HasSubstr("x.yaml: recon: min_cameras: 'many'"));
 }
 
+TEST(ConfigTest, HostEndpointOverrides) {
+  const char* yaml = R"(
+endpoints:
+  capture_pub: tcp://10.0.0.11:7100,tcp://10.0.0.12:7100
+hosts:
+  - name: capture-a
+    address: 10.0.0.11
+    endpoints: {capture_pub: "tcp://10.0.0.11:7100", health_pub: "tcp://10.0.0.11:7140"}
+  - {name: recon, address: 10.0.0.20}
+)";
+  auto r = ParseStudioConfig(yaml, "multi.yaml");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->endpoints.capture_pub, "tcp://10.0.0.11:7100,tcp://10.0.0.12:7100");
+  auto a = r->ForHost("capture-a");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_EQ(a->endpoints.capture_pub, "tcp://10.0.0.11:7100");
+  EXPECT_EQ(a->endpoints.health_pub, "tcp://10.0.0.11:7140");
+  EXPECT_EQ(a->endpoints.mesh_pub, r->endpoints.mesh_pub);
+  auto recon = r->ForHost("recon");
+  ASSERT_TRUE(recon.ok());
+  EXPECT_EQ(recon->endpoints.capture_pub, r->endpoints.capture_pub);
+  EXPECT_EQ(r->ForHost("").value().endpoints.capture_pub, r->endpoints.capture_pub);
+  auto missing = r->ForHost("capture-z");
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+  EXPECT_THAT(missing.status().message(), HasSubstr("capture-z"));
+  // Overrides are checked when the file is read.
+  auto bad = ParseStudioConfig("hosts:\n  - {name: a, endpoints: {capture_pubb: tcp://x:1}}\n", "bad.yaml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_THAT(bad.status().message(), HasSubstr("hosts[0].endpoints"));
+  EXPECT_THAT(bad.status().message(), HasSubstr("capture_pubb"));
+}
+
 }  // namespace
 }  // namespace hullcast
