@@ -80,6 +80,29 @@ void BridgeHole(const Pts& pts, std::vector<int>& poly, const std::vector<int>& 
     }
     best_vertex = chosen;
   }
+  // After earlier bridges a vertex can occur more than once in poly (both ends
+  // of a bridge). The copies have the same position but different interior
+  // wedges; the new bridge must leave from the copy whose wedge contains M, or
+  // it crosses the earlier bridge and no ear exists later.
+  {
+    const int target = poly[best_vertex];
+    int fallback = -1;
+    for (size_t i = 0; i < n; ++i) {
+      if (poly[i] != target && pts[poly[i]] != pts[target]) continue;
+      const auto& p = pts[poly[(i + n - 1) % n]];
+      const auto& v = pts[poly[i]];
+      const auto& q = pts[poly[(i + 1) % n]];
+      const int in = Orient2dSign(p, v, M), out = Orient2dSign(v, q, M);
+      const bool convex = Orient2dSign(p, v, q) > 0;
+      if (convex ? (in > 0 && out > 0) : (in > 0 || out > 0)) {
+        best_vertex = int(i);
+        fallback = -2;
+        break;
+      }
+      if (fallback == -1 && (convex ? (in >= 0 && out >= 0) : (in >= 0 || out >= 0))) fallback = int(i);
+    }
+    if (fallback >= 0) best_vertex = fallback;
+  }
   std::vector<int> out;
   out.reserve(n + hole.size() + 2);
   for (int i = 0; i <= best_vertex; ++i) out.push_back(poly[i]);
