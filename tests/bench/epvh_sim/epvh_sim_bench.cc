@@ -1,0 +1,161 @@
+// EPVH benchmark on the synthetic studio (issue 4, acceptance 5, second
+// bullet: "simulated 16 cameras at 1280×1024, one actor: ≤ 8 ms per frame").
+// Per frame: the exact masks of `Studio::RenderMask` (not timed: capture makes
+// them), contours at 0.5 px (timed, the live path's first recon step, done by
+// the capture daemon in the live pipeline), EPVH serial and parallel (best of
+// `repeats`, with its stages), and 256³ voxel carving of the same masks over the
+// hull's box in the same process (the baseline; best of 2). Wall time and CPU
+// time (thread CPU for the serial runs, process CPU for the parallel ones) are
+// printed side by side: on a shared machine the wall figure also measures the
+// neighbours.
+#include <time.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "core/clock.h"
+#include "recon/contours.h"
+#include "recon/epvh.h"
+#include "simulator/studio.h"
+#include "tests/unit/recon/voxel_carving.h"
+
+using namespace hullcast;
+using namespace hullcast::recon;
+
+namespace {
+
+double CpuMs(clockid_t id) {
+  timespec ts;
+  clock_gettime(id, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+struct Run {
+  double wall = 1e300, cpu = 0, prepare = 0, rays = 0, walks = 0, faces = 0, topo = 0;
+};
+
+Run BestEpvh(const std::vector<EpvhView>& views, bool parallel, int repeats, EpvhResult* last) {
+  EpvhOptions o;
+  o.parallel = parallel;
+  Run best;
+  const clockid_t clock = parallel ? CLOCK_PROCESS_CPUTIME_ID : CLOCK_THREAD_CPUTIME_ID;
+  for (int r = 0; r < repeats; ++r) {
+    const double c0 = CpuMs(clock);
+    auto h = ComputeEpvh(views, o);
+    const double cpu = CpuMs(clock) - c0;
+    if (!h.ok()) {
+      std::printf("EPVH failed: %s\n", h.status().ToString().c_str());
+      std::exit(1);
+    }
+    const EpvhSummary& s = h->summary;
+    if (s.ms_total < best.wall) {
+      best = {s.ms_total, cpu, s.ms_prepare, s.ms_viewing_edges, s.ms_walks, s.ms_faces, s.ms_topology};
+    }
+    *last = std::move(*h);
+  }
+  return best;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int frames = argc > 1 ? std::max(1, std::atoi(argv[1])) : 8;
+  const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
+  sim::SimOptions so;
+  so.motion = argc > 3 ? argv[3] : "dance";
+  so.num_cameras = 16;
+  so.width = 1280;
+  so.height = 1024;
+  auto studio = sim::Studio::Create(so);
+  if (!studio.ok()) {
+    std::printf("studio: %s\n", studio.status().ToString().c_str());
+    return 1;
+  }
+  const std::vector<Camera>& cams = (*studio)->cameras();
+  std::printf("epvh_sim_bench: motion %s, %d cameras %dx%d, %d frames (every 7th frame), EPVH best of %d\n",
+              so.motion.c_str(), so.num_cameras, so.width, so.height, frames, repeats);
+  std::vector<double> serial, parallel, parallel_cpu, serial_cpu, contours_ms, voxel, ratio;
+  size_t sum_contour = 0, sum_faces = 0;
+  int open = 0;
+  for (int f = 0; f < frames; ++f) {
+    const int index = 7 * f;  // spread over the motion's cycle
+    std::vector<cv::Mat> masks(cams.size());
+    for (size_t c = 0; c < cams.size(); ++c) {
+      if (Status s = (*studio)->RenderMask(index, int(c), &masks[c]); !s.ok()) {
+        std::printf("render: %s\n", s.ToString().c_str());
+        return 1;
+      }
+    }
+    std::vector<EpvhView> views;
+    size_t contour_vertices = 0;
+    const double cc0 = CpuMs(CLOCK_THREAD_CPUTIME_ID);
+    Stopwatch cw;
+    for (size_t c = 0; c < cams.size(); ++c) {
+      auto ct = ExtractContours(masks[c]);
+      if (!ct.ok()) {
+        std::printf("contours: %s\n", ct.status().ToString().c_str());
+        return 1;
+      }
+      contour_vertices += ct->summary.vertices;
+      views.push_back({cams[c], std::move(ct->silhouette)});
+    }
+    const double ms_contours = cw.ElapsedMs(), cpu_contours = CpuMs(CLOCK_THREAD_CPUTIME_ID) - cc0;
+    EpvhResult hull;
+    const Run s = BestEpvh(views, false, repeats, &hull);
+    const Run p = BestEpvh(views, true, repeats, &hull);
+    const EpvhSummary& es = hull.summary;
+
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (const auto& x : hull.mesh.positions) {
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+    const Eigen::Vector3d pad = 0.02 * (hi - lo);
+    lo -= pad;
+    hi += pad;
+    double vox = 1e300;
+    testing::VoxelGrid g;
+    for (int r = 0; r < 2; ++r) {
+      Stopwatch vw;
+      g = testing::CarveVoxels(cams, masks, lo, hi, 256, true);
+      vox = std::min(vox, vw.ElapsedMs());
+    }
+    open += !(es.closed && es.manifold);
+    std::printf(
+        "frame %3d: %zu contour vertices (contours %.1f ms, cpu %.1f), %zu output vertices, %zu faces, closed %d "
+        "manifold %d\n"
+        "    EPVH serial   %.2f ms (cpu %.2f): prepare %.2f, viewing edges %.2f, walks %.2f, faces %.2f, topology %.2f\n"
+        "    EPVH parallel %.2f ms (cpu %.2f): prepare %.2f, viewing edges %.2f, walks %.2f, faces %.2f, topology %.2f\n"
+        "    voxel carving 256^3 (parallel) %.1f ms, volume %.5g m^3 (EPVH %.5g); ratio voxel/EPVH parallel %.1fx\n",
+        index, contour_vertices, ms_contours, cpu_contours, es.output_vertices, es.output_triangles, es.closed,
+        es.manifold, s.wall, s.cpu, s.prepare, s.rays, s.walks, s.faces, s.topo, p.wall, p.cpu, p.prepare, p.rays,
+        p.walks, p.faces, p.topo, vox, g.volume(), hull.mesh.SignedVolume(), vox / p.wall);
+    std::fflush(stdout);
+    serial.push_back(s.wall);
+    serial_cpu.push_back(s.cpu);
+    parallel.push_back(p.wall);
+    parallel_cpu.push_back(p.cpu);
+    contours_ms.push_back(ms_contours);
+    voxel.push_back(vox);
+    ratio.push_back(vox / p.wall);
+    sum_contour += contour_vertices;
+    sum_faces += es.output_triangles;
+  }
+  std::printf(
+      "SUMMARY %s 16x1280x1024, %d frames: mean %zu contour vertices, %zu output faces; medians per frame: contours "
+      "%.1f ms, EPVH serial %.2f ms (cpu %.2f), EPVH parallel %.2f ms (cpu %.2f), voxel carving 256^3 %.1f ms, ratio "
+      "%.1fx; target <= 8 ms per frame: %s; not closed/manifold frames: %d\n",
+      so.motion.c_str(), frames, sum_contour / frames, sum_faces / frames, Median(contours_ms), Median(serial),
+      Median(serial_cpu), Median(parallel), Median(parallel_cpu), Median(voxel), Median(ratio),
+      std::min(Median(serial), Median(parallel)) <= 8.0 ? "met" : "NOT met", open);
+  return 0;
+}
