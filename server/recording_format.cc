@@ -130,7 +130,7 @@ Result<RecordWriter> RecordWriter::Create(const std::string& dir, RecordWriterOp
   w.index_.set_created_wall_ns(WallNanos());
   w.index_.set_created_by("hullcast record");
   HC_RETURN_IF_ERROR(w.OpenChunk());
-  HC_RETURN_IF_ERROR(w.WriteIndex());
+  HC_RETURN_IF_ERROR(w.WriteIndex(/*durable=*/true));
   return w;
 }
 
@@ -163,15 +163,19 @@ Status RecordWriter::OpenChunk() {
   return Status::Ok();
 }
 
-Status RecordWriter::WriteIndex() {
+Status RecordWriter::WriteIndex(bool durable) {
   const fs::path tmp = fs::path(dir_) / (std::string(kIndexFile) + ".tmp");
   std::string bytes;
   if (!index_.SerializeToString(&bytes)) return InternalError("cannot serialize the recording index");
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return IoError("cannot create " + tmp.string() + ": " + std::strerror(errno));
   Status s = WriteAll(fd, bytes, tmp.string());
-  // fsync before rename: otherwise a power loss can leave a renamed but empty index.
-  if (s.ok() && ::fsync(fd) != 0) s = IoError("fsync " + tmp.string() + ": " + std::strerror(errno));
+  // The final index is fsynced before the rename (otherwise a power loss can
+  // leave a renamed but empty index). The periodic ones are not: an fsync can
+  // take tens of milliseconds on a busy disk, during which frames would queue
+  // in ZeroMQ, where a kill -9 loses them; the page cache survives a killed
+  // process, and after a power loss a bad index only makes the reader scan.
+  if (s.ok() && durable && ::fsync(fd) != 0) s = IoError("fsync " + tmp.string() + ": " + std::strerror(errno));
   ::close(fd);
   HC_RETURN_IF_ERROR(s);
   std::error_code ec;
@@ -216,7 +220,7 @@ Status RecordWriter::Append(std::string_view topic, uint64_t frame_id, int64_t w
   e->set_wall_ns(wall_ns);
   chunk_offset_ += b.size();
   bytes_ += b.size();
-  if (index_.entries_size() % options_.index_every == 0) HC_RETURN_IF_ERROR(WriteIndex());
+  if (index_.entries_size() % options_.index_every == 0) HC_RETURN_IF_ERROR(WriteIndex(/*durable=*/false));
   return Status::Ok();
 }
 
@@ -226,7 +230,7 @@ Status RecordWriter::Close() {
   if (::fsync(fd_) != 0) s = IoError("fsync: " + std::string(std::strerror(errno)));
   ::close(fd_);
   fd_ = -1;
-  Status i = WriteIndex();
+  Status i = WriteIndex(/*durable=*/true);
   return s.ok() ? i : s;
 }
 

@@ -11,8 +11,8 @@
 // payload). The payload is the ZeroMQ payload frame byte-for-byte.
 //
 // index.pb is a RecordingIndex (proto/hullcast.proto) rewritten atomically
-// (write index.pb.tmp, fsync, rename) every `index_every` records and at
-// Close(). It is an accelerator only: the reader trusts it as far as the
+// (write index.pb.tmp, rename) every `index_every` records and at Close()
+// (fsynced before the rename at Close only: see WriteIndex). It is an accelerator only: the reader trusts it as far as the
 // records it names verify, then scans the chunks past its end.
 #pragma once
 
@@ -64,7 +64,8 @@ class RecordWriter {
  private:
   RecordWriter() = default;
   Status OpenChunk();
-  Status WriteIndex();
+  // durable: fsync before the rename (Create and Close; not on the hot path).
+  Status WriteIndex(bool durable);
 
   std::string dir_;
   RecordWriterOptions options_;

@@ -1,15 +1,17 @@
-// kill -9 of a recorder mid-session (issue 6, acceptance 5): a forked child
-// runs the real Recorder; the parent publishes frames, confirms each of the
-// first 30 reached the disk (polling the recording, with deadlines), then
-// publishes 10 more and SIGKILLs the child while it records. The recording
-// must open, with its (stale) index, and hold a gap-free, byte-identical
-// prefix of the published frames containing every confirmed one.
+// kill -9 of a recorder mid-session (issue 6, acceptance 5: "loses at most
+// one frame"): a forked child runs the real Recorder; the parent publishes
+// mesh frames at the room rate (25 fps) and SIGKILLs the child between two
+// frames (a seeded point of the period). The recording must open, with its
+// (stale) index, and hold a gap-free, byte-identical prefix of the published
+// frames missing at most the last one published before the kill.
 // Own executable: the child is forked before this process touches ZeroMQ.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <random>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -23,11 +25,6 @@
 namespace hullcast::server {
 namespace {
 namespace fs = std::filesystem;
-
-size_t RecordsOnDisk(const std::string& dir) {
-  auto r = RecordingReader::Open(dir);
-  return r.ok() ? r->size() : 0;
-}
 
 TEST(RecordingCrash, KillNineLosesAtMostTheFrameInFlight) {
   const std::string dir = (fs::temp_directory_path() / ("hullcast_rec_crash_" + std::to_string(::getpid()))).string();
@@ -65,14 +62,20 @@ TEST(RecordingCrash, KillNineLosesAtMostTheFrameInFlight) {
     sent.push_back(frame.SerializeAsString());
     ASSERT_TRUE(transport::SendBytes(*pub, "mesh", sent.back()).ok());
   };
-  constexpr size_t kConfirmed = 30;
-  for (size_t i = 0; i < kConfirmed; ++i) {
-    publish(static_cast<int>(i));
-    const Deadline d(std::chrono::seconds(10));
-    while (RecordsOnDisk(dir) < i + 1 && !d.Expired()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    ASSERT_EQ(RecordsOnDisk(dir), i + 1) << "frame " << i << " not on disk in time";
+  // 25 fps for 3.4 s (several index rewrites, index_every = 10), then the
+  // kill at a seeded point between two frames: how long the last frame had
+  // before the kill varies; at most that one frame may be in flight.
+  constexpr int kFrames = 85;  // not a multiple of index_every: the tail is recovered by the scan
+  const auto period = std::chrono::milliseconds(40);
+  std::mt19937 rng(6);
+  const auto kill_after = std::chrono::milliseconds(2 + rng() % 36);
+  auto next = std::chrono::steady_clock::now();
+  for (int i = 0; i < kFrames; ++i) {
+    std::this_thread::sleep_until(next);  // pacing the source at 25 fps
+    publish(i);
+    next += period;
   }
-  for (int i = kConfirmed; i < 40; ++i) publish(i);
+  std::this_thread::sleep_for(kill_after);  // where in the period the kill lands
   ASSERT_EQ(::kill(child, SIGKILL), 0);
   int wstatus = 0;
   ASSERT_EQ(::waitpid(child, &wstatus, 0), child);
@@ -81,8 +84,15 @@ TEST(RecordingCrash, KillNineLosesAtMostTheFrameInFlight) {
   auto r = RecordingReader::Open(dir);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_TRUE(r->summary().index_found);
-  EXPECT_GE(r->summary().from_index, kConfirmed - 10);  // index rewritten every 10 records
-  ASSERT_GE(r->size(), kConfirmed);
+  EXPECT_GE(r->summary().from_index + 11, sent.size());  // index rewritten every 10 records
+  const size_t lost = sent.size() - std::min(sent.size(), r->size());
+  std::printf("recording after kill -9 (%lld ms after the last frame): %zu of %zu published frames, %zu lost, "
+              "%llu from index, %llu recovered by scan, %llu bytes discarded\n",
+              static_cast<long long>(kill_after.count()), r->size(), sent.size(), lost,
+              static_cast<unsigned long long>(r->summary().from_index),
+              static_cast<unsigned long long>(r->summary().recovered),
+              static_cast<unsigned long long>(r->summary().discarded_bytes));
+  EXPECT_LE(lost, 1u) << "a kill -9 may lose only the frame in flight";
   ASSERT_LE(r->size(), sent.size());
   for (size_t i = 0; i < r->size(); ++i) {
     auto rec = r->Read(i);
@@ -90,11 +100,6 @@ TEST(RecordingCrash, KillNineLosesAtMostTheFrameInFlight) {
     EXPECT_EQ(rec->frame_id, i);
     ASSERT_EQ(rec->payload, sent[i]) << i;
   }
-  std::printf("recording after kill -9: %zu of %zu published frames (%zu confirmed before the kill), %llu from index, "
-              "%llu recovered by scan, %llu bytes discarded\n",
-              r->size(), sent.size(), kConfirmed, static_cast<unsigned long long>(r->summary().from_index),
-              static_cast<unsigned long long>(r->summary().recovered),
-              static_cast<unsigned long long>(r->summary().discarded_bytes));
   fs::remove_all(dir);
 }
 
