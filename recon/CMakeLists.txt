@@ -3,7 +3,7 @@
 file(GLOB recon_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(hullcast_recon STATIC ${recon_sources})
 target_link_libraries(hullcast_recon
-  PUBLIC hullcast_core opencv_core opencv_imgproc TBB::tbb embree draco::draco)
+  PUBLIC hullcast_core opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb embree draco::draco)
 if(TARGET hullcast_proto)
   target_link_libraries(hullcast_recon PUBLIC hullcast_proto)
 endif()

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include <embree3/rtcore.h>
+#include <opencv2/imgcodecs.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -178,6 +179,44 @@ Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camer
   s.mean_views = s.coloured ? double(seen_total) / s.coloured : 0.0;
   s.ms = watch.ElapsedMs();
   return s;
+}
+
+Camera DownscaledCamera(const Camera& full, int downscale) {
+  Camera c = full;
+  if (downscale <= 1) return c;
+  c.width = full.width / downscale;
+  c.height = full.height / downscale;
+  // The exact ratios: when W is not a multiple of s, cv::resize scales by w / W.
+  const double sx = double(c.width) / full.width, sy = double(c.height) / full.height;
+  c.K(0, 0) *= sx;
+  c.K(0, 1) *= sx;
+  c.K(1, 1) *= sy;
+  c.K(0, 2) = (full.K(0, 2) + 0.5) * sx - 0.5;
+  c.K(1, 2) = (full.K(1, 2) + 0.5) * sy - 0.5;
+  return c;
+}
+
+Result<ColourView> DecodeColourView(std::string_view jpeg, int downscale, const Camera& full) {
+  if (downscale < 1) return InvalidArgumentError("colour image: downscale " + std::to_string(downscale) + " below 1");
+  if (jpeg.empty()) return DataLossError("colour image: no bytes");
+  ColourView v;
+  v.camera = DownscaledCamera(full, downscale);
+  const cv::Mat bytes(1, int(jpeg.size()), CV_8U, const_cast<char*>(jpeg.data()));
+  try {
+    v.image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return DataLossError(std::string("colour image: ") + e.what());
+  }
+  if (v.image.empty()) return DataLossError("colour image: JPEG does not decode");
+  if (v.image.depth() != CV_8U || (v.image.channels() != 1 && v.image.channels() != 3)) {
+    return DataLossError("colour image: not 8-bit mono or colour");
+  }
+  if (v.image.cols != v.camera.width || v.image.rows != v.camera.height) {
+    return DataLossError("colour image: " + std::to_string(v.image.cols) + "x" + std::to_string(v.image.rows) +
+                         " but the camera at downscale " + std::to_string(downscale) + " is " +
+                         std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height));
+  }
+  return v;
 }
 
 }  // namespace hullcast::recon

@@ -3,6 +3,7 @@
 // ray casting against the mesh itself with Embree 3.
 #pragma once
 
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -42,5 +43,28 @@ struct ColourSummary {
 // Mono8), the size of the camera. Fills mesh.colors (and mesh.normals).
 Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camera>& cameras,
                                      const std::vector<cv::Mat>& images, const ColourOptions& options = {});
+
+// Colour images that come with live views (SilhouetteFrame.jpeg): the capture
+// daemon sends each camera's image as a JPEG, optionally downscaled by an
+// integer factor s with area averaging (capture/jpeg.h: cv::resize INTER_AREA to
+// (w, h) = (W / s, H / s), integer division). Pixel u of the small image
+// averages the full-size interval [u·W/w, (u + 1)·W/w) (the block of pixels
+// s·u .. s·u + s − 1 when s divides W), whose centre is (u + 0.5)·W/w − 0.5, so
+// u = (x + 0.5)·w/W − 0.5 for a full-size pixel coordinate x (pixel centres at
+// integers, core/camera.h): the small image's camera is the full one with
+// fx, skew scaled by w/W, fy by h/H, c' = (c + 0.5)·w/W − 0.5 (likewise y) and
+// size (w, h). Lens distortion acts before K, so it is unchanged.
+Camera DownscaledCamera(const Camera& full, int downscale);
+
+struct ColourView {
+  Camera camera;  // of `image` (DownscaledCamera of the view's camera)
+  cv::Mat image;  // 8-bit BGR or Mono8, as cv::imdecode gives
+};
+
+// Decodes one view's JPEG against its full-size camera. InvalidArgument for a
+// downscale below 1; DataLoss when the bytes do not decode or the image is not
+// (W / s) × (H / s) 8-bit mono or colour (a wrong image would paint the mesh
+// with another camera's pixels).
+Result<ColourView> DecodeColourView(std::string_view jpeg, int downscale, const Camera& full);
 
 }  // namespace hullcast::recon

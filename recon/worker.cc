@@ -4,7 +4,10 @@
 #include <limits>
 #include <sstream>
 
+#include <tbb/parallel_for.h>
+
 #include "core/clock.h"
+#include "core/config.h"
 #include "core/log.h"
 #include "proto/convert.h"
 
@@ -12,14 +15,40 @@ namespace hullcast::recon {
 
 Status WorkerOptions::Validate() const {
   HC_RETURN_IF_ERROR(epvh.Validate());
+  HC_RETURN_IF_ERROR(colour_options.Validate().WithContext("worker: colour"));
+  HC_RETURN_IF_ERROR(draco.Validate().WithContext("worker: draco"));
+  if (!v1::GeometryEncoding_IsValid(encoding)) return InvalidArgumentError("worker: unknown geometry encoding");
   if (min_views < 2) return InvalidArgumentError("worker: min_views must be at least 2 (one view bounds nothing)");
+  return Status::Ok();
+}
+
+const std::set<std::string>& WorkerOptions::ConfigKeys() {
+  static const std::set<std::string> keys{"colour", "encoding", "draco_position_bits", "draco_speed"};
+  return keys;
+}
+
+Status WorkerOptions::ReadConfig(const YAML::Node& s, const std::string& where) {
+  HC_RETURN_IF_ERROR(ReadOptional(s, "colour", where, &colour));
+  std::string enc = encoding == v1::GEOMETRY_ENCODING_DRACO ? "draco" : "raw";
+  HC_RETURN_IF_ERROR(ReadOptional(s, "encoding", where, &enc));
+  if (enc == "raw") {
+    encoding = v1::GEOMETRY_ENCODING_RAW;
+  } else if (enc == "draco") {
+    encoding = v1::GEOMETRY_ENCODING_DRACO;
+  } else {
+    return InvalidArgumentError(where + ": encoding: '" + enc + "' is not raw or draco");
+  }
+  HC_RETURN_IF_ERROR(ReadOptional(s, "draco_position_bits", where, &draco.position_bits));
+  HC_RETURN_IF_ERROR(ReadOptional(s, "draco_speed", where, &draco.speed));
+  if (Status st = draco.Validate(); !st.ok()) return st.WithContext(where);
   return Status::Ok();
 }
 
 std::string WorkerSummary::ToString() const {
   std::ostringstream s;
   s << "received " << received << ", built " << built << " (partial " << partial << ", not closed " << not_closed
-    << "), errors " << errors << ", skipped views " << skipped_views << ", recon ms mean " << recon_ms_mean << " max "
+    << "), errors " << errors << ", skipped views " << skipped_views << ", coloured " << coloured << " (bad images "
+    << bad_images << "), encode errors " << encode_errors << ", recon ms mean " << recon_ms_mean << " max "
     << recon_ms_max;
   return s.str();
 }
@@ -67,6 +96,7 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
 
   std::vector<EpvhView> views;
   std::vector<std::string> used;
+  std::vector<const v1::SilhouetteFrame*> used_frames;
   views.reserve(set.views_size());
   bool skipped = false;
   int64_t trigger = std::numeric_limits<int64_t>::max();
@@ -92,6 +122,7 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
     }
     views.push_back({cam->second, std::move(silhouette).value()});
     used.push_back(v.camera_id());
+    used_frames.push_back(&v);
     // The trigger time on the wall clock is not in the message (exposure is
     // in camera clocks); the earliest host receive time bounds it from above.
     if (v.receive_wall_ns() > 0) trigger = std::min(trigger, v.receive_wall_ns());
@@ -103,14 +134,29 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
   }
 
   HC_ASSIGN_OR_RETURN(EpvhResult hull, ComputeEpvh(views, options_.epvh));
-  const int64_t end_wall = WallNanos();
-  const double ms = sw.ElapsedMs();
   const EpvhSummary& es = hull.summary;
+  const bool coloured = options_.colour && Colour(set.frame_id(), views, used_frames, hull.mesh);
+  const double colour_ms = sw.ElapsedMs();
 
   v1::MeshFrame out;
   out.set_schema_version(proto::kSchemaVersion);
   out.set_frame_id(set.frame_id());
-  proto::MeshToProto(hull.mesh, &out);
+  bool draco = false;
+  if (options_.encoding == v1::GEOMETRY_ENCODING_DRACO && hull.mesh.num_faces() > 0) {
+    auto bytes = proto::EncodeDraco(hull.mesh, options_.draco);
+    if (bytes.ok()) {
+      out.set_encoding(v1::GEOMETRY_ENCODING_DRACO);
+      out.set_draco(std::move(bytes).value());
+      draco = true;
+    } else {
+      ++summary_.encode_errors;
+      Log("recon")->warn("worker: frame {}: Draco encoding failed, sending RAW: {}", set.frame_id(),
+                         bytes.status().ToString());
+    }
+  }
+  if (!draco) proto::MeshToProto(hull.mesh, &out);
+  const int64_t end_wall = WallNanos();
+  const double ms = sw.ElapsedMs();
   auto* t = out.mutable_times();
   t->set_trigger_wall_ns(trigger == std::numeric_limits<int64_t>::max() ? 0 : trigger);
   t->set_capture_wall_ns(capture);
@@ -128,6 +174,18 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
       e->set_stage(name);
       e->set_wall_ns(start_wall + static_cast<int64_t>(at_ms * 1e6));
     }
+    // Finishing stages, measured by the worker's own stopwatch (includes what
+    // EPVH does outside its stages, so "colour" starts where EPVH returned).
+    if (coloured) {
+      auto* e = t->add_extra();
+      e->set_stage("colour");
+      e->set_wall_ns(start_wall + static_cast<int64_t>(colour_ms * 1e6));
+    }
+    if (draco) {
+      auto* e = t->add_extra();
+      e->set_stage("draco_encode");
+      e->set_wall_ns(end_wall);
+    }
   }
   auto* st = out.mutable_stats();
   const bool partial = set.partial() || skipped;
@@ -141,6 +199,7 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
   for (auto& id : used) out.add_camera_ids(std::move(id));
 
   ++summary_.built;
+  if (coloured) ++summary_.coloured;
   if (partial) ++summary_.partial;
   if (!es.closed || !es.manifold) {
     // Reported in the stats and counted, never silently passed on as watertight.
@@ -151,6 +210,50 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
   summary_.recon_ms_mean = recon_ms_sum_ / static_cast<double>(summary_.built);
   summary_.recon_ms_max = std::max(summary_.recon_ms_max, ms);
   return out;
+}
+
+bool Worker::Colour(uint64_t frame_id, const std::vector<EpvhView>& views,
+                    const std::vector<const v1::SilhouetteFrame*>& frames, TriangleMesh& mesh) {
+  if (mesh.num_faces() == 0) return false;
+  std::vector<size_t> with_image;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!frames[i]->jpeg().empty()) with_image.push_back(i);
+  }
+  if (with_image.empty()) return false;
+  // JPEG decoding is most of the colouring cost at full size: one task per view.
+  std::vector<Result<ColourView>> decoded(with_image.size(), Result<ColourView>(InternalError("not decoded")));
+  auto decode = [&](size_t k) {
+    const v1::SilhouetteFrame& f = *frames[with_image[k]];
+    decoded[k] = DecodeColourView(f.jpeg(), static_cast<int>(std::max<uint32_t>(1, f.jpeg_downscale())),
+                                  views[with_image[k]].camera);
+  };
+  if (options_.colour_options.parallel) {
+    tbb::parallel_for(size_t(0), with_image.size(), decode);
+  } else {
+    for (size_t k = 0; k < with_image.size(); ++k) decode(k);
+  }
+  std::vector<Camera> cameras;
+  std::vector<cv::Mat> images;
+  for (size_t k = 0; k < decoded.size(); ++k) {
+    if (!decoded[k].ok()) {
+      ++summary_.bad_images;
+      Log("recon")->debug("worker: frame {}: colour image of '{}' unusable: {}", frame_id,
+                          frames[with_image[k]]->camera_id(), decoded[k].status().message());
+      continue;
+    }
+    cameras.push_back(std::move(decoded[k]->camera));
+    images.push_back(std::move(decoded[k]->image));
+  }
+  if (cameras.empty()) return false;
+  auto s = ColourVertices(mesh, cameras, images, options_.colour_options);
+  if (!s.ok()) {
+    // Inputs were checked above; an error here is a bug worth seeing, but the
+    // geometry is still good: send it uncoloured.
+    Log("recon")->warn("worker: frame {}: colouring failed: {}", frame_id, s.status().ToString());
+    mesh.colors.clear();
+    return false;
+  }
+  return true;
 }
 
 }  // namespace hullcast::recon

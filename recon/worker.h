@@ -13,18 +13,33 @@
 //
 // Silhouette polygons are in the pixel coordinates of the distorted image;
 // EPVH undistorts contour points itself (recon/epvh.h).
+//
+// Finishing (thesis §1.2.2, METHODS.md "Mesh finishing"): when the views carry
+// colour images (SilhouetteFrame.jpeg, sent by the capture daemon with
+// `capture.send_jpeg`, optionally downscaled), the hull's vertices are coloured
+// with the median over the cameras that see them, visibility by Embree ray
+// casting against the hull (recon/finishing.h); a view whose JPEG does not
+// decode or has the wrong size gives no colour (counted), the frame is still
+// built. Views without a JPEG give no colour; no JPEG at all → no colours.
+// The geometry goes out RAW or Draco-compressed (proto/draco_codec.h; its
+// sequential coder keeps vertex ids, which TrackFrames refer to).
 #pragma once
 
 #include <cstdint>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "core/calibration_io.h"
+#include <yaml-cpp/yaml.h>
+
 #include "core/camera.h"
 #include "core/status.h"
+#include "proto/draco_codec.h"
 #include "proto/messages.h"
 #include "recon/epvh.h"
+#include "recon/finishing.h"
 
 namespace hullcast::recon {
 
@@ -35,9 +50,25 @@ struct WorkerOptions {
   // Views whose background model is still learning have unreliable masks
   // (§1.2.1): leave them out (the frame is then marked partial).
   bool skip_background_learning = true;
-  // Sub-stage timestamps of EPVH in MeshFrame.times.extra.
+  // Sub-stage timestamps of EPVH (and colour, encode) in MeshFrame.times.extra.
   bool stage_times = true;
+  // Per-vertex colour from the views' JPEGs (see above); false leaves meshes uncoloured.
+  bool colour = true;
+  ColourOptions colour_options;
+  // MeshFrame geometry: GEOMETRY_ENCODING_RAW arrays or GEOMETRY_ENCODING_DRACO.
+  v1::GeometryEncoding encoding = v1::GEOMETRY_ENCODING_RAW;
+  proto::DracoOptions draco;
   Status Validate() const;
+
+  // The worker's keys of the studio config's `recon:` section (ReconOptions::
+  // FromConfig accepts them and calls ReadConfig):
+  //   colour: true          # colour vertices from the views' JPEGs
+  //   encoding: raw         # raw | draco (MeshFrame geometry)
+  //   draco_position_bits: 14
+  //   draco_speed: 7        # 0 = smallest .. 10 = fastest
+  static const std::set<std::string>& ConfigKeys();
+  // Missing keys keep the current values; errors name `where` and the key.
+  Status ReadConfig(const YAML::Node& recon_section, const std::string& where);
 };
 
 struct WorkerSummary {
@@ -47,6 +78,9 @@ struct WorkerSummary {
   uint64_t partial = 0;       // meshes from a partial set
   uint64_t not_closed = 0;    // meshes EPVH reports not closed or not manifold
   uint64_t skipped_views = 0; // unknown camera, size mismatch, invalid polygons, background learning
+  uint64_t coloured = 0;      // meshes with per-vertex colours
+  uint64_t bad_images = 0;    // view JPEGs that did not decode or had the wrong size (view gives no colour)
+  uint64_t encode_errors = 0; // Draco refused the mesh: sent RAW instead
   double recon_ms_mean = 0;
   double recon_ms_max = 0;
   std::string ToString() const;
@@ -71,6 +105,10 @@ class Worker {
   Worker(std::unordered_map<std::string, Camera> cameras, WorkerOptions options)
       : cameras_(std::move(cameras)), options_(std::move(options)) {}
   Result<v1::MeshFrame> Build(const v1::ViewSet& set);
+  // Colours `mesh` from the JPEGs of the used views (`frames[i]` is the message
+  // of `views[i]`); false when no view had a usable image.
+  bool Colour(uint64_t frame_id, const std::vector<EpvhView>& views,
+              const std::vector<const v1::SilhouetteFrame*>& frames, TriangleMesh& mesh);
 
   std::unordered_map<std::string, Camera> cameras_;
   WorkerOptions options_;

@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "recon/contours.h"
 #include "recon/epvh.h"
@@ -63,6 +65,64 @@ TEST(Finishing, RejectsMismatchedInputs) {
   ColourOptions o;
   o.offset_ratio = -1;
   EXPECT_FALSE(o.Validate().ok());
+}
+
+// A camera for an image downscaled by s with area averaging: a full-size
+// pixel x lands at (x + 0.5)/s − 0.5, checked on projections and on the image
+// itself (the block an INTER_AREA pixel averages is centred where the camera says).
+TEST(Finishing, DownscaledCameraMatchesAreaDownscaledImages) {
+  Camera full = testing::LookAtCamera({3, 0.4, 1.2}, {0, 0, 0}, 410, 322, 243);
+  full.distortion.coeffs[0] = -0.08;
+  full.distortion.coeffs[1] = 0.01;
+  for (int s : {1, 2, 3, 4}) {
+    const Camera small = DownscaledCamera(full, s);
+    EXPECT_EQ(small.width, 322 / s);
+    EXPECT_EQ(small.height, 243 / s);
+    for (const Eigen::Vector3d X : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.3, -0.2, 0.25), Eigen::Vector3d(-0.4, 0.5, -0.1)}) {
+      const auto x = full.Project(X), u = small.Project(X);
+      ASSERT_TRUE(x && u);
+      // 322 and 243 are not multiples of every s: cv::resize scales by w / W.
+      EXPECT_NEAR(u->x(), (x->x() + 0.5) * (322 / s) / 322.0 - 0.5, 1e-9);
+      EXPECT_NEAR(u->y(), (x->y() + 0.5) * (243 / s) / 243.0 - 0.5, 1e-9);
+    }
+  }
+  // A bright s×s block at full-size pixels [s·u, s·u + s) becomes exactly
+  // pixel u of the INTER_AREA image when s divides the size, and the camera
+  // maps the block's centre onto that pixel's centre.
+  const int s = 3, u = 17, v = 11;
+  cv::Mat img(243, 321, CV_8UC1, cv::Scalar(0));
+  img(cv::Rect(s * u, s * v, s, s)).setTo(255);
+  cv::Mat down;
+  cv::resize(img, down, cv::Size(321 / s, 243 / s), 0, 0, cv::INTER_AREA);
+  EXPECT_EQ(down.at<uint8_t>(v, u), 255);
+  EXPECT_EQ(cv::countNonZero(down), 1);
+  Camera exact = full;
+  exact.width = 321;
+  exact.distortion = {};
+  const Camera small = DownscaledCamera(exact, s);
+  const Eigen::Vector3d X = exact.Unproject(Eigen::Vector2d(s * u + (s - 1) / 2.0, s * v + (s - 1) / 2.0), 2.0);
+  const auto p = small.Project(X);
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->x(), u, 1e-9);
+  EXPECT_NEAR(p->y(), v, 1e-9);
+}
+
+TEST(Finishing, DecodeColourViewChecksTheImage) {
+  Camera cam = testing::LookAtCamera({3, 0, 1}, {0, 0, 0}, 300, 64, 48);
+  cv::Mat bgr(24, 32, CV_8UC3, cv::Scalar(10, 20, 30));
+  std::vector<uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", bgr, jpeg));
+  const std::string bytes(jpeg.begin(), jpeg.end());
+  auto ok = DecodeColourView(bytes, 2, cam);
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ(ok->image.cols, 32);
+  EXPECT_EQ(ok->camera.width, 32);
+  EXPECT_EQ(ok->image.channels(), 3);
+  EXPECT_EQ(DecodeColourView(bytes, 1, cam).status().code(), StatusCode::kDataLoss);  // 32×24 is not 64×48
+  EXPECT_EQ(DecodeColourView(bytes, 0, cam).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(DecodeColourView("", 2, cam).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeColourView(bytes.substr(0, 40), 2, cam).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeColourView("\xFF\xD8\xFF\xE0 nonsense", 2, cam).status().code(), StatusCode::kDataLoss);
 }
 
 }  // namespace

@@ -8,10 +8,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "core/mesh.h"
 #include "proto/convert.h"
 #include "recon/contours.h"
 #include "tests/unit/recon/recon_test_support.h"
+#include "tests/unit/recon/synthetic_scenes.h"
 
 namespace hullcast::recon {
 namespace {
@@ -74,6 +78,25 @@ class WorkerTest : public ::testing::Test {
 };
 std::vector<CameraCalibration>* WorkerTest::calibration_ = nullptr;
 std::vector<v1::SilhouetteFrame>* WorkerTest::frames_ = nullptr;
+
+TEST(WorkerOptions, ReadConfigReadsTheFinishingKeys) {
+  WorkerOptions o;
+  EXPECT_TRUE(o.colour);
+  EXPECT_EQ(o.encoding, v1::GEOMETRY_ENCODING_RAW);
+  ASSERT_TRUE(o.ReadConfig(YAML::Load("{colour: false, encoding: draco, draco_position_bits: 12, draco_speed: 3}"), "recon")
+                  .ok());
+  EXPECT_FALSE(o.colour);
+  EXPECT_EQ(o.encoding, v1::GEOMETRY_ENCODING_DRACO);
+  EXPECT_EQ(o.draco.position_bits, 12);
+  EXPECT_EQ(o.draco.speed, 3);
+  EXPECT_TRUE(o.ReadConfig(YAML::Load("{workers: 3}"), "recon").ok());  // other keys are FromConfig's
+  EXPECT_EQ(o.encoding, v1::GEOMETRY_ENCODING_DRACO);                    // missing keys keep their values
+  const Status bad = o.ReadConfig(YAML::Load("{encoding: zip}"), "studio.yaml: recon");
+  EXPECT_THAT(bad.message(), ::testing::HasSubstr("encoding"));
+  EXPECT_FALSE(o.ReadConfig(YAML::Load("{draco_position_bits: 40}"), "recon").ok());
+  EXPECT_FALSE(o.ReadConfig(YAML::Load("{colour: maybe}"), "recon").ok());
+  EXPECT_TRUE(WorkerOptions::ConfigKeys().count("encoding"));
+}
 
 TEST_F(WorkerTest, CreateValidatesTheCalibration) {
   EXPECT_FALSE(Worker::Create({}, {}).ok());
@@ -175,6 +198,192 @@ TEST_F(WorkerTest, BadInputIsAnErrorAndTheWorkerGoesOn) {
   EXPECT_TRUE(worker->Process(Set()).ok());
   EXPECT_EQ(worker->summary().received, 4u);
   EXPECT_EQ(worker->summary().built, 1u);
+}
+
+// Finishing in the live path: two spheres of different colours seen by 8
+// cameras whose SilhouetteFrames carry JPEGs the way the capture daemon makes
+// them (capture/jpeg.cc: INTER_AREA downscale by an integer factor, then
+// OpenCV's JPEG encoder on BGR).
+class WorkerColourTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    testing::Solid a, b;
+    a.centre = {-0.35, 0, 0};
+    a.radii = Eigen::Vector3d::Constant(0.3);
+    b.centre = {0.35, 0, 0};
+    b.radii = Eigen::Vector3d::Constant(0.3);
+    const testing::Shape shape{a, b};
+    scene_ = new Scene();
+    const std::vector<Camera> cams = testing::RingRig(8, 3.0, 25, 300, 240, 240);
+    for (size_t i = 0; i < cams.size(); ++i) {
+      scene_->calibration.push_back({CamId(i), cams[i]});
+      auto contours = ExtractContours(testing::RenderMask(shape, cams[i]));
+      ASSERT_TRUE(contours.ok()) << contours.status().ToString();
+      v1::SilhouetteFrame f;
+      f.set_schema_version(proto::kSchemaVersion);
+      f.set_camera_id(CamId(i));
+      f.set_camera_index(static_cast<uint32_t>(i));
+      f.set_frame_id(3);
+      f.set_width(static_cast<uint32_t>(cams[i].width));
+      f.set_height(static_cast<uint32_t>(cams[i].height));
+      proto::SilhouetteToProto(contours->silhouette, &f);
+      scene_->frames.push_back(std::move(f));
+      scene_->images.push_back(testing::RenderColour(shape, kColours, cams[i]));
+    }
+  }
+  static void TearDownTestSuite() { delete scene_; }
+
+  static std::string Jpeg(const cv::Mat& bgr, int downscale) {
+    cv::Mat small = bgr;
+    if (downscale > 1) cv::resize(bgr, small, cv::Size(bgr.cols / downscale, bgr.rows / downscale), 0, 0, cv::INTER_AREA);
+    std::vector<uint8_t> bytes;
+    EXPECT_TRUE(cv::imencode(".jpg", small, bytes, {cv::IMWRITE_JPEG_QUALITY, 85}));
+    return std::string(bytes.begin(), bytes.end());
+  }
+  // The ViewSet with every view's JPEG at `downscale` (0 = no JPEGs).
+  static v1::ViewSet Set(int downscale) {
+    v1::ViewSet s;
+    s.set_schema_version(proto::kSchemaVersion);
+    s.set_frame_id(3);
+    for (size_t i = 0; i < scene_->frames.size(); ++i) {
+      s.add_expected_camera_ids(CamId(i));
+      v1::SilhouetteFrame* f = s.add_views();
+      *f = scene_->frames[i];
+      if (downscale > 0) {
+        f->set_jpeg(Jpeg(scene_->images[i], downscale));
+        f->set_jpeg_downscale(static_cast<uint32_t>(downscale));
+      }
+    }
+    return s;
+  }
+  // Share of vertices whose colour is their sphere's (within 40 levels).
+  static double RightColours(const TriangleMesh& m) {
+    size_t right = 0;
+    for (size_t v = 0; v < m.num_vertices(); ++v) {
+      const cv::Vec3b& want = m.positions[v].x() < 0 ? kColours[0] : kColours[1];
+      const Rgb8& got = m.colors[v];
+      right += std::abs(got[0] - want[0]) < 40 && std::abs(got[1] - want[1]) < 40 && std::abs(got[2] - want[2]) < 40;
+    }
+    return m.num_vertices() ? double(right) / m.num_vertices() : 0.0;
+  }
+  static bool HasStage(const v1::MeshFrame& f, const std::string& name) {
+    for (const auto& e : f.times().extra()) {
+      if (e.stage() == name) return e.wall_ns() >= f.times().recon_start_wall_ns() && e.wall_ns() <= f.times().recon_end_wall_ns();
+    }
+    return false;
+  }
+
+  struct Scene {
+    std::vector<CameraCalibration> calibration;
+    std::vector<v1::SilhouetteFrame> frames;
+    std::vector<cv::Mat> images;  // BGR, full size
+  };
+  static inline const std::vector<cv::Vec3b> kColours{{200, 30, 30}, {30, 200, 30}};  // RGB
+  static Scene* scene_;
+};
+WorkerColourTest::Scene* WorkerColourTest::scene_ = nullptr;
+
+TEST_F(WorkerColourTest, JpegViewsColourTheMeshByMedianOverVisibleCameras) {
+  for (int downscale : {1, 2, 3}) {
+    SCOPED_TRACE("downscale " + std::to_string(downscale));
+    auto worker = Worker::Create(scene_->calibration, {});
+    ASSERT_TRUE(worker.ok()) << worker.status().ToString();
+    auto frame = worker->Process(Set(downscale));
+    ASSERT_TRUE(frame.ok()) << frame.status().ToString();
+    EXPECT_TRUE(proto::Validate(*frame).ok());
+    EXPECT_EQ(frame->encoding(), v1::GEOMETRY_ENCODING_RAW);
+    auto mesh = proto::MeshFromProto(*frame);
+    ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+    ASSERT_EQ(mesh->colors.size(), mesh->num_vertices());
+    EXPECT_GE(RightColours(*mesh), 0.95);
+    EXPECT_TRUE(HasStage(*frame, "colour"));
+    EXPECT_EQ(worker->summary().coloured, 1u);
+    EXPECT_EQ(worker->summary().bad_images, 0u);
+  }
+}
+
+TEST_F(WorkerColourTest, NoJpegOrColourOffGivesNoColours) {
+  auto worker = Worker::Create(scene_->calibration, {});
+  ASSERT_TRUE(worker.ok());
+  auto plain = worker->Process(Set(0));
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_TRUE(plain->colors().empty());
+  EXPECT_FALSE(HasStage(*plain, "colour"));
+  WorkerOptions off;
+  off.colour = false;
+  auto w2 = Worker::Create(scene_->calibration, off);
+  ASSERT_TRUE(w2.ok());
+  auto uncoloured = w2->Process(Set(2));
+  ASSERT_TRUE(uncoloured.ok()) << uncoloured.status().ToString();
+  EXPECT_TRUE(uncoloured->colors().empty());
+  EXPECT_EQ(worker->summary().coloured + w2->summary().coloured, 0u);
+  EXPECT_EQ(plain->faces_size(), uncoloured->faces_size());
+}
+
+TEST_F(WorkerColourTest, BadImagesAreCountedAndTheOthersStillColour) {
+  auto worker = Worker::Create(scene_->calibration, {});
+  ASSERT_TRUE(worker.ok());
+  v1::ViewSet set = Set(2);
+  set.mutable_views(1)->set_jpeg(std::string("\xFF\xD8\xFF\xE0 not a jpeg body at all", 30));  // passes Validate, no image
+  set.mutable_views(4)->set_jpeg_downscale(1);  // a half-size image declared full size: wrong size
+  set.mutable_views(6)->clear_jpeg();           // no image from this camera
+  set.mutable_views(6)->set_jpeg_downscale(0);
+  auto frame = worker->Process(set);
+  ASSERT_TRUE(frame.ok()) << frame.status().ToString();
+  EXPECT_EQ(worker->summary().bad_images, 2u);
+  EXPECT_EQ(worker->summary().coloured, 1u);
+  EXPECT_EQ(frame->stats().camera_count(), 8u);  // geometry from every view
+  auto mesh = proto::MeshFromProto(*frame);
+  ASSERT_TRUE(mesh.ok());
+  ASSERT_EQ(mesh->colors.size(), mesh->num_vertices());
+  EXPECT_GE(RightColours(*mesh), 0.9);
+  // Every image bad: geometry without colour, the worker goes on.
+  for (auto& v : *set.mutable_views()) {
+    v.set_jpeg(std::string("\xFF\xD8\xFF\xE0 garbage", 12));
+    v.set_jpeg_downscale(2);
+  }
+  auto none = worker->Process(set);
+  ASSERT_TRUE(none.ok()) << none.status().ToString();
+  EXPECT_TRUE(none->colors().empty());
+  EXPECT_GT(none->faces_size(), 0);
+  EXPECT_EQ(worker->summary().built, 2u);
+}
+
+TEST_F(WorkerColourTest, DracoEncodingKeepsVerticesFacesAndColours) {
+  auto raw_worker = Worker::Create(scene_->calibration, {});
+  ASSERT_TRUE(raw_worker.ok());
+  auto raw = raw_worker->Process(Set(2));
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  WorkerOptions o;
+  o.encoding = v1::GEOMETRY_ENCODING_DRACO;
+  auto worker = Worker::Create(scene_->calibration, o);
+  ASSERT_TRUE(worker.ok()) << worker.status().ToString();
+  auto frame = worker->Process(Set(2));
+  ASSERT_TRUE(frame.ok()) << frame.status().ToString();
+  EXPECT_TRUE(proto::Validate(*frame).ok());
+  EXPECT_EQ(frame->encoding(), v1::GEOMETRY_ENCODING_DRACO);
+  EXPECT_EQ(frame->vertices_size(), 0);
+  EXPECT_EQ(frame->faces_size(), 0);
+  EXPECT_FALSE(frame->draco().empty());
+  EXPECT_LT(frame->ByteSizeLong(), raw->ByteSizeLong());
+  EXPECT_TRUE(HasStage(*frame, "draco_encode"));
+  EXPECT_TRUE(frame->stats().closed());
+  auto a = proto::MeshFromProto(*raw);
+  auto b = proto::MeshFromProto(*frame);
+  ASSERT_TRUE(a.ok() && b.ok());
+  // The sequential coder keeps vertex and face order (TrackFrames index vertices).
+  ASSERT_EQ(a->num_vertices(), b->num_vertices());
+  ASSERT_EQ(a->num_faces(), b->num_faces());
+  EXPECT_EQ(a->faces, b->faces);
+  double worst = 0;
+  for (size_t v = 0; v < a->num_vertices(); ++v) worst = std::max(worst, (a->positions[v] - b->positions[v]).norm());
+  EXPECT_LT(worst, 1e-3);  // 14-bit quantisation of a ~1.3 m box: < 0.1 mm per axis
+  EXPECT_EQ(a->colors, b->colors);
+  const TopologyReport topo = AnalyzeTopology(*b);
+  EXPECT_TRUE(topo.closed && topo.manifold);
+  WorkerOptions bad;
+  bad.draco.position_bits = 0;
+  EXPECT_FALSE(Worker::Create(scene_->calibration, bad).ok());
 }
 
 }  // namespace
