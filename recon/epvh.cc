@@ -40,6 +40,17 @@ std::string EpvhSummary::ToString() const {
      << manifold << ", degenerate " << degenerate_total() << ", ms " << ms_total << " (prep " << ms_prepare
      << ", rays " << ms_viewing_edges << ", walks " << ms_walks << ", faces " << ms_faces << ", topo "
      << ms_topology << ")";
+  // The degenerate events by kind, where any occurred (debugging a frame).
+  const std::pair<const char*, size_t> kinds[] = {
+      {"epipole_at_infinity", epipole_at_infinity}, {"collinear", collinear_tests},
+      {"parallel", parallel_faces},                 {"centre_inside", centre_inside_rays},
+      {"unbounded_rays", unbounded_rays},           {"unbounded_walks", unbounded_walks},
+      {"walk_conflicts", walk_conflicts},           {"open_loops", open_loops},
+      {"forced_ears", forced_ears},                 {"dropped_components", dropped_components},
+      {"invalid_holes", invalid_holes}};
+  for (const auto& [name, count] : kinds) {
+    if (count) os << " " << name << "=" << count;
+  }
   return os.str();
 }
 
@@ -428,6 +439,21 @@ void Hull::Prepare() {
       for (size_t r = 0; r <= poly.holes.size(); ++r) {
         const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
         if (src.size() < 3) continue;
+        if (r > 0 && poly.outer.size() >= 3) {
+          // A hole must lie inside its outer ring (core/polygon.h). One that
+          // does not (an invalid silhouette) would turn the cone inside out
+          // around it: walks then run through empty space. Sampled vertices
+          // decide; the hole is ignored and counted.
+          PolygonWithHoles outer_only;
+          outer_only.outer = poly.outer;
+          bool inside = true;
+          const size_t step = std::max<size_t>(1, src.size() / 8);
+          for (size_t k = 0; k < src.size() && inside; k += step) inside = Contains(outer_only, src[k]);
+          if (!inside) {
+            ++s_.invalid_holes;
+            continue;
+          }
+        }
         const bool want_positive = r == 0;
         Ring ring = src;
         std::vector<bool> border(ring.size(), false);

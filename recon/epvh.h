@@ -91,6 +91,7 @@ struct EpvhSummary {
   size_t open_loops = 0;           // face cycles that could not be closed (faces dropped)
   size_t forced_ears = 0;          // triangulation steps on degenerate faces
   size_t dropped_components = 0;   // phantom components removed (min_component_volume_ratio)
+  size_t invalid_holes = 0;        // holes not inside their outer ring (invalid silhouettes): ignored
   bool closed = false;
   bool manifold = false;
   size_t components = 0;
@@ -104,7 +105,7 @@ struct EpvhSummary {
 
   size_t degenerate_total() const {
     return epipole_at_infinity + collinear_tests + parallel_faces + centre_inside_rays + unbounded_rays +
-           unbounded_walks + walk_conflicts + open_loops + forced_ears;
+           unbounded_walks + walk_conflicts + open_loops + forced_ears + invalid_holes;
   }
   std::string ToString() const;
 };

@@ -109,12 +109,11 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
               nonempty, good, empty, degenerate, triangles);
   EXPECT_EQ(reported_right, nonempty);
   EXPECT_GT(nonempty, kCases * 3 / 4);
-  // Issue 4 asks for >= 99.9 %. Measured here: 829 of 836 (99.2 %); the rest
-  // are near-degenerate plane arrangements (boxes seen edge-on by several
-  // views) that come out closed but with one non-manifold vertex, or open, and
-  // are reported as such by the summary (checked above). Until the walk
-  // decisions use exact plane predicates this guards against regressions.
-  EXPECT_GE(good, 0.99 * nonempty);
+  // Issue 4 asks for >= 99.9 %. Measured here: 835 of 835 non-empty hulls.
+  // (Earlier failures: two holes bridged to one vertex in the face
+  // triangulation, and kind-4 stars whose hole lies outside the outer ring,
+  // an invalid silhouette that EPVH now ignores and counts as invalid_holes.)
+  EXPECT_GE(good, 0.999 * nonempty);
 }
 
 }  // namespace

@@ -106,6 +106,25 @@ TEST(Epvh, EmptyViewIsSkippedAndCounted) {
   EXPECT_EQ(empty->mesh.num_faces(), 0u);
 }
 
+TEST(Epvh, HoleOutsideItsOuterRingIsIgnoredAndCounted) {
+  // An invalid silhouette (a hole beside its outer ring, not inside it) would
+  // turn the cone inside out around the hole; it is ignored and counted, and
+  // the hull equals the one without the hole.
+  Scene scene = Render(Sphere(0.4), testing::RingRig(6, 3.0, 25, 250, 200, 200));
+  auto clean = ComputeEpvh(scene.views);
+  ASSERT_TRUE(clean.ok());
+  ASSERT_FALSE(scene.views[0].silhouette.empty());
+  Ring hole;
+  for (int i = 0; i < 6; ++i) hole.emplace_back(10 + 5 * std::cos(-i * M_PI / 3), 10 + 5 * std::sin(-i * M_PI / 3));
+  scene.views[0].silhouette[0].holes.push_back(hole);
+  auto r = ComputeEpvh(scene.views);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->summary.invalid_holes, 1u);
+  EXPECT_TRUE(r->summary.closed && r->summary.manifold) << r->summary.ToString();
+  EXPECT_EQ(r->mesh.num_faces(), clean->mesh.num_faces());
+  EXPECT_NEAR(r->mesh.SignedVolume(), clean->mesh.SignedVolume(), 1e-9 * clean->mesh.SignedVolume());
+}
+
 TEST(Epvh, NoSilhouettesGiveAnEmptyMeshNotAnError) {
   std::vector<EpvhView> views;
   for (const Camera& c : testing::RingRig(4, 3, 20, 200, 100, 100)) views.push_back({c, {}});
