@@ -7,6 +7,8 @@
 #include <numeric>
 #include <sstream>
 
+#include <time.h>
+
 #include "core/clock.h"
 #include "tracking/eccentricity.h"
 #include "tracking/mesh_graph.h"
@@ -36,9 +38,9 @@ Status SegmentationOptions::Validate() const {
   }
   if (eccentricity_samples < 1) return InvalidArgumentError("segmentation: eccentricity_samples must be >= 1");
   if (max_viewpoints < 1) return InvalidArgumentError("segmentation: max_viewpoints must be >= 1");
-  SimplifyOptions s = simplify;
-  s.target_edge_length = 1.0;  // set per mesh
-  HC_RETURN_IF_ERROR(s.Validate());
+  RemeshOptions r = remesh;
+  r.target_edge_length = 1.0;  // set per mesh
+  HC_RETURN_IF_ERROR(r.Validate());
   HC_RETURN_IF_ERROR(interior.Validate());
   HC_RETURN_IF_ERROR(medial.Validate());
   HC_RETURN_IF_ERROR(visibility.Validate());
@@ -60,13 +62,41 @@ std::string SegmentationSummary::ToString() const {
   out << "segments=" << segments << " V=" << input_vertices << " simplified_V=" << simplified_vertices
       << " components=" << components << " medial_nodes=" << medial_nodes << " viewpoints=" << viewpoints
       << " rejected=" << rejected_volumes << " duplicates=" << duplicates << " repeats=" << covered_repeats << " rays=" << rays
-      << " filled=" << filled_vertices << " eps=" << epsilon << " ms(simplify/interior/graph/segment/total)="
-      << ms_simplify << "/" << ms_interior << "/" << ms_graph << "/" << ms_segment << "/" << ms_total;
+      << " filled=" << filled_vertices << " eps=" << epsilon
+      << " ms(simplify/interior/graph/visibility/decompose/total) wall=" << ms_simplify << "/" << ms_interior << "/"
+      << ms_graph << "/" << ms_visibility << "/" << ms_decompose << "/" << ms_total << " cpu=" << cpu_ms_simplify
+      << "/" << cpu_ms_interior << "/" << cpu_ms_graph << "/" << cpu_ms_visibility << "/" << cpu_ms_decompose << "/"
+      << cpu_ms_total;
   for (const auto& w : warnings) out << "\n  warning: " << w;
   return out.str();
 }
 
 namespace {
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Wall and thread-CPU time of one stage.
+class StageTimer {
+ public:
+  StageTimer() : cpu0_(ThreadCpuMs()) {}
+  void Reset() {
+    wall_.Reset();
+    cpu0_ = ThreadCpuMs();
+  }
+  // Adds the time since the last Reset (or construction) to *wall and *cpu.
+  void AddTo(double* wall, double* cpu) const {
+    *wall += wall_.ElapsedMs();
+    *cpu += ThreadCpuMs() - cpu0_;
+  }
+
+ private:
+  Stopwatch wall_;
+  double cpu0_;
+};
 
 // A segment during the computation: medial nodes of the simplified mesh.
 struct NodeSegment {
@@ -106,7 +136,7 @@ class Segmenter {
         break;
       }
       ++summary_.viewpoints;
-      VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle_, w, nullptr, options_.visibility);
+      VisibleVolume vv = Grow(w, nullptr);
       free[w] = 0;
       for (uint32_t x : vv.nodes) free[x] = 0;
       if (vv.extent < options_.min_extent_epsilons * eps_) {
@@ -121,6 +151,13 @@ class Segmenter {
   const std::vector<NodeSegment>& segments() const { return segments_; }
 
  private:
+  VisibleVolume Grow(uint32_t viewpoint, const std::vector<uint8_t>* allowed) {
+    const StageTimer timer;
+    VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle_, viewpoint, allowed, options_.visibility);
+    timer.AddTo(&summary_.ms_visibility, &summary_.cpu_ms_visibility);
+    return vv;
+  }
+
   // §2.4.3: tips = local maxima of the medial-tree distance plus occluding
   // tips, non-maximum suppression within ε (or within the tip's medial ball,
   // whichever is larger: a thick part's end has many maxima in one ball).
@@ -255,7 +292,7 @@ class Segmenter {
     for (uint32_t x : vv.nodes) inside[x] = 1;
     for (uint32_t t : tips) {
       if (covered[t]) continue;
-      VisibleVolume sub = ComputeVisibleVolume(graph_, mesh_, oracle_, t, &inside, options_.visibility);
+      VisibleVolume sub = Grow(t, &inside);
       ++summary_.tip_volumes;
       for (uint32_t x : sub.nodes) covered[x] = 1;
       if (sub.extent < options_.min_extent_epsilons * eps_) continue;
@@ -329,7 +366,7 @@ TriangleMesh CleanInput(const TriangleMesh& mesh, SegmentationSummary& summary) 
 
 Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const SegmentationOptions& options) {
   HC_RETURN_IF_ERROR(options.Validate());
-  const Stopwatch total;
+  const StageTimer total;
   SegmentationResult result;
   SegmentationSummary& summary = result.summary;
   summary.input_vertices = input.num_vertices();
@@ -339,7 +376,7 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   const TriangleMesh clean = CleanInput(input, summary);
   if (clean.faces.empty()) {
     summary.warnings.push_back("mesh has no valid faces: nothing to segment");
-    summary.ms_total = total.ElapsedMs();
+    total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
     return result;
   }
   const TopologyReport topo = AnalyzeTopology(clean);
@@ -360,8 +397,8 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   }
 
   // 1. Simplification (§2.5.1).
-  Stopwatch watch;
-  SimplifyOptions simplify = options.simplify;
+  StageTimer watch;
+  RemeshOptions simplify = options.remesh;
   simplify.target_edge_length = options.target_edge_length;
   if (simplify.target_edge_length <= 0.0) {
     // Near-equilateral triangles, F ≈ 2V: area ≈ 2V · (√3/4) l².
@@ -371,14 +408,16 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   }
   if (!(simplify.target_edge_length > 0.0) || !std::isfinite(simplify.target_edge_length)) {
     summary.warnings.push_back("mesh has zero surface area: nothing to segment");
-    summary.ms_total = total.ElapsedMs();
+    total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
     return result;
   }
-  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, SimplifyToEdgeLength(clean, simplify));
+  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, RemeshToEdgeLength(clean, simplify));
   TriangleMesh& mesh = simplified.mesh;
   summary.simplified_vertices = mesh.num_vertices();
   summary.simplified_faces = mesh.num_faces();
   summary.collapses = simplified.collapses;
+  summary.splits = simplified.splits;
+  summary.flips = simplified.flips;
   const double edge = simplified.average_edge_length;
   summary.average_edge_length = edge;
   const double eps = options.epsilon > 0.0 ? options.epsilon : options.epsilon_factor * edge;
@@ -389,7 +428,7 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     for (auto& nrm : mesh.normals) nrm = -nrm;
     summary.warnings.push_back("mesh is oriented inside out (negative volume); normals were flipped");
   }
-  summary.ms_simplify = watch.ElapsedMs();
+  watch.AddTo(&summary.ms_simplify, &summary.cpu_ms_simplify);
 
   // 2. Interior points (§2.4.1).
   watch.Reset();
@@ -400,7 +439,7 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     summary.warnings.push_back(std::to_string(interior.misses) + " of " + std::to_string(mesh.num_vertices()) +
                                " thickness rays found no surface (open mesh or wrong orientation)");
   }
-  summary.ms_interior = watch.ElapsedMs();
+  watch.AddTo(&summary.ms_interior, &summary.cpu_ms_interior);
 
   // 3. Medial graph and surface rings.
   watch.Reset();
@@ -421,7 +460,7 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     for (size_t v = 0; v < mesh.num_vertices(); ++v) weight[graph.node_of_vertex[v]] += 1.0;
     rho = GeodesicEccentricity(coarse, options.eccentricity_samples, &weight);
   }
-  summary.ms_graph = watch.ElapsedMs();
+  watch.AddTo(&summary.ms_graph, &summary.cpu_ms_graph);
 
   // 4. Visible volumes and their decomposition (§2.4.2–2.4.3).
   watch.Reset();
@@ -541,7 +580,13 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
       sv.erase(std::unique(sv.begin(), sv.end()), sv.end());
     }
   }
-  summary.ms_segment = watch.ElapsedMs();
+  {
+    double wall = 0.0, cpu = 0.0;
+    watch.AddTo(&wall, &cpu);
+    summary.ms_segment = wall;
+    summary.ms_decompose = std::max(0.0, wall - summary.ms_visibility);
+    summary.cpu_ms_decompose = std::max(0.0, cpu - summary.cpu_ms_visibility);
+  }
 
   // 6. Back to the input mesh: each input vertex follows the vertex it was
   // collapsed into (or, if no face used it, the nearest simplified vertex).
@@ -575,7 +620,7 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   }
   for (size_t v = 0; v < input.num_vertices(); ++v) result.primary[v] = primary[simple_of_input[v]];
   summary.segments = result.segments.size();
-  summary.ms_total = total.ElapsedMs();
+  total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
   return result;
 }
 

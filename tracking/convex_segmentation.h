@@ -30,18 +30,22 @@
 namespace hullcast::tracking {
 
 struct SegmentationOptions {
-  // Edge length of the simplified mesh (metres). 0 = the edge length of an
+  // Edge length of the remeshed mesh (metres). 0 = the edge length of an
   // equilateral mesh of `target_vertices` vertices with the input's surface
-  // area; collapses stop at edges of that length, so the simplified mesh ends
-  // with about two thirds as many vertices (≈ 2,000 for one actor, ε ≈ 0.1 m
-  // for a 1.8 m figure: below the depth of an elbow or armpit concavity).
+  // area; the isotropic remeshing lands close to that many vertices (≈ 2,000
+  // for one actor: edges ≈ 3.5 cm, ε ≈ 0.1 m for a 1.8 m figure, below the
+  // depth of an elbow or armpit concavity).
   double target_edge_length = 0.0;
-  size_t target_vertices = 3000;
+  size_t target_vertices = 2000;
   // ε = epsilon_factor × average edge length of the simplified mesh (§2.5.1);
   // `epsilon` > 0 fixes it instead (one ε for a whole sequence).
   double epsilon_factor = 3.0;
   double epsilon = 0.0;
-  SimplifyOptions simplify;  // its target_edge_length is set from the above
+  // Isotropic remeshing (split / collapse / flip / smooth) of the input to the
+  // target edge length: EPVH hulls are long thin triangles (§2.5.1 simplifies
+  // first; here the simplification also regularises). Its
+  // target_edge_length is set from the above.
+  RemeshOptions remesh;
   InteriorPointOptions interior;
   MedialGraphOptions medial;
   VisibleVolumeOptions visibility;
@@ -88,7 +92,7 @@ struct Segment {
 
 struct SegmentationSummary {
   size_t input_vertices = 0, input_faces = 0;
-  size_t simplified_vertices = 0, simplified_faces = 0, collapses = 0;
+  size_t simplified_vertices = 0, simplified_faces = 0, collapses = 0, splits = 0, flips = 0;
   size_t components = 0;
   size_t medial_nodes = 0, medial_edges = 0;
   size_t viewpoints = 0, rejected_volumes = 0, duplicates = 0, covered_repeats = 0, tip_volumes = 0;
@@ -97,7 +101,15 @@ struct SegmentationSummary {
   size_t filled_vertices = 0;  // simplified vertices no segment reached, given their nearest segment
   double average_edge_length = 0.0;  // of the simplified mesh
   double epsilon = 0.0;
+  // Wall-clock milliseconds per stage. ms_segment = ms_visibility (growing the
+  // visible volumes, their rays included) + ms_decompose (tips, compatibility,
+  // recursion, cover and the vertex assignment).
   double ms_simplify = 0.0, ms_interior = 0.0, ms_graph = 0.0, ms_segment = 0.0, ms_total = 0.0;
+  double ms_visibility = 0.0, ms_decompose = 0.0;
+  // Thread CPU milliseconds of the same stages (the calling thread's): the
+  // figure to compare on a shared machine, where wall time includes waiting.
+  double cpu_ms_simplify = 0.0, cpu_ms_interior = 0.0, cpu_ms_graph = 0.0, cpu_ms_visibility = 0.0,
+         cpu_ms_decompose = 0.0, cpu_ms_total = 0.0;
   std::vector<std::string> warnings;  // degenerate input and guards that fired
   std::string ToString() const;
 };

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace hullcast::tracking {
 
@@ -18,13 +19,36 @@ Status SimplifyOptions::Validate() const {
   return Status::Ok();
 }
 
+Status RemeshOptions::Validate() const {
+  if (!(target_edge_length > 0.0) || !std::isfinite(target_edge_length)) {
+    return InvalidArgumentError("remesh: target_edge_length must be > 0");
+  }
+  if (!(split_factor > 1.0) || !std::isfinite(split_factor)) return InvalidArgumentError("remesh: split_factor must be > 1");
+  if (!(collapse_factor > 0.0 && collapse_factor < 1.0)) {
+    return InvalidArgumentError("remesh: collapse_factor must be in (0, 1)");
+  }
+  if (iterations < 1 || iterations > 20) return InvalidArgumentError("remesh: iterations must be in [1, 20]");
+  if (!(smoothing >= 0.0 && smoothing <= 1.0)) return InvalidArgumentError("remesh: smoothing must be in [0, 1]");
+  if (!(min_normal_cosine > -1.0 && min_normal_cosine < 1.0)) {
+    return InvalidArgumentError("remesh: min_normal_cosine must be in (-1, 1)");
+  }
+  if (!(flip_coplanar_cosine > -1.0 && flip_coplanar_cosine <= 1.0)) {
+    return InvalidArgumentError("remesh: flip_coplanar_cosine must be in (-1, 1]");
+  }
+  return Status::Ok();
+}
+
 namespace {
 
 using Face = std::array<uint32_t, 3>;
 
-class Collapser {
+// An indexed triangle mesh with per-vertex face lists, edited in place by edge
+// collapses, splits and flips (each keeps a closed manifold closed and manifold
+// and preserves the faces' orientation) and tangential smoothing.
+class MeshEditor {
  public:
-  Collapser(const TriangleMesh& input, const SimplifyOptions& options) : options_(options) {
+  // `min_normal_cosine`: the fold-over guard of collapses and flips.
+  MeshEditor(const TriangleMesh& input, double min_normal_cosine) : min_normal_cosine_(min_normal_cosine) {
     const size_t n = input.num_vertices();
     pos_ = input.positions;
     vfaces_.resize(n);
@@ -55,11 +79,14 @@ class Collapser {
   // its turn comes, and new short edges wait for the next pass). This keeps
   // the shortest-first order nearly exact at a fraction of the cost of a heap,
   // which was the hot loop of the whole segmentation.
-  size_t Run() {
-    const double target = options_.target_edge_length;
+  // Collapses edges shorter than `target` (midpoint placement) unless a
+  // resulting edge would be longer than `max_edge`.
+  size_t CollapseShortEdges(double target, double max_edge, int max_passes = 8) {
+    const double target2 = target * target;
+    const double max_edge2 = std::isfinite(max_edge) ? max_edge * max_edge : std::numeric_limits<double>::infinity();
     size_t collapses = 0;
     std::vector<Entry> entries;
-    for (int pass = 0; pass < 8; ++pass) {
+    for (int pass = 0; pass < max_passes; ++pass) {
       entries.clear();
       for (uint32_t f = 0; f < faces_.size(); ++f) {
         if (!alive_f_[f]) continue;
@@ -67,8 +94,8 @@ class Collapser {
           const uint32_t a = faces_[f][k], b = faces_[f][(k + 1) % 3];
           // Each interior edge is seen from both of its faces; keep one.
           if (a > b || locked_[a] || locked_[b]) continue;
-          const double len = (pos_[a] - pos_[b]).norm();
-          if (len < target) entries.push_back({static_cast<float>(len), a, b});
+          const double len2 = (pos_[a] - pos_[b]).squaredNorm();  // order by squared length: no sqrt
+          if (len2 < target2) entries.push_back({static_cast<float>(len2), a, b});
         }
       }
       std::sort(entries.begin(), entries.end(),
@@ -76,13 +103,92 @@ class Collapser {
       size_t done = 0;
       for (const Entry& e : entries) {
         if (!alive_v_[e.a] || !alive_v_[e.b]) continue;
-        if ((pos_[e.a] - pos_[e.b]).norm() >= target) continue;
-        if (TryCollapse(e.a, e.b)) ++done;
+        if ((pos_[e.a] - pos_[e.b]).squaredNorm() >= target2) continue;
+        if (TryCollapse(e.a, e.b, max_edge2, 1e-12 * target2)) ++done;
       }
       collapses += done;
       if (done == 0) break;
     }
     return collapses;
+  }
+
+  // Splits every edge longer than `max_edge` at its midpoint, longest first,
+  // until none is left (a sliver's long edges are halved until they fit).
+  // Only edges with exactly two oppositely oriented faces are split, so
+  // boundary and non-manifold edges stay as they are.
+  size_t SplitLongEdges(double max_edge) {
+    const double max_edge2 = max_edge * max_edge;
+    size_t splits = 0;
+    std::vector<Entry> entries;
+    for (int pass = 0; pass < 32; ++pass) {
+      entries.clear();
+      for (uint32_t f = 0; f < faces_.size(); ++f) {
+        if (!alive_f_[f]) continue;
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t a = faces_[f][k], b = faces_[f][(k + 1) % 3];
+          if (a > b || (locked_[a] && locked_[b])) continue;
+          const double len2 = (pos_[a] - pos_[b]).squaredNorm();
+          if (len2 > max_edge2) entries.push_back({static_cast<float>(len2), a, b});
+        }
+      }
+      if (entries.empty()) break;
+      std::sort(entries.begin(), entries.end(),
+                [](const Entry& x, const Entry& y) { return x.length > y.length; });
+      size_t done = 0;
+      for (const Entry& e : entries) done += TrySplit(e.a, e.b) ? 1 : 0;
+      splits += done;
+      if (done == 0) break;
+    }
+    return splits;
+  }
+
+  // Flips edges whose flip brings the four vertices' valences closer to 6
+  // (Botsch & Kobbelt's regularisation; 4 on a boundary is never reached since
+  // locked vertices are not touched), when the two faces are nearly coplanar
+  // so the surface keeps its shape.
+  size_t FlipEdges(double coplanar_cosine) {
+    size_t flips = 0;
+    std::vector<std::pair<uint32_t, uint32_t>> edges;
+    for (uint32_t f = 0; f < faces_.size(); ++f) {
+      if (!alive_f_[f]) continue;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = faces_[f][k], b = faces_[f][(k + 1) % 3];
+        if (a < b) edges.emplace_back(a, b);
+      }
+    }
+    for (const auto& [a, b] : edges) flips += TryFlip(a, b, coplanar_cosine) ? 1 : 0;
+    return flips;
+  }
+
+  // One Jacobi step of tangential relaxation: each free vertex moves by
+  // `lambda` towards the centroid of its neighbours, projected on its tangent
+  // plane (the area-weighted vertex normal), so the surface keeps its place
+  // while the vertices spread evenly.
+  void SmoothTangential(double lambda) {
+    const size_t n = pos_.size();
+    std::vector<Eigen::Vector3d> normal(n, Eigen::Vector3d::Zero());
+    for (uint32_t f = 0; f < faces_.size(); ++f) {
+      if (!alive_f_[f]) continue;
+      const Face& t = faces_[f];
+      const Eigen::Vector3d nf = FaceNormal(pos_[t[0]], pos_[t[1]], pos_[t[2]]);
+      for (uint32_t w : t) normal[w] += nf;
+    }
+    std::vector<Eigen::Vector3d> next = pos_;
+    for (uint32_t v = 0; v < n; ++v) {
+      if (!alive_v_[v] || locked_[v] || vfaces_[v].empty()) continue;
+      const double len = normal[v].norm();
+      if (len <= 0.0) continue;
+      const Eigen::Vector3d nv = normal[v] / len;
+      Neighbours(v, na_);
+      if (na_.empty()) continue;
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (uint32_t w : na_) centroid += pos_[w];
+      centroid /= static_cast<double>(na_.size());
+      Eigen::Vector3d d = centroid - pos_[v];
+      d -= nv * nv.dot(d);
+      next[v] = pos_[v] + lambda * d;
+    }
+    pos_.swap(next);
   }
 
   SimplifiedMesh Output(size_t input_vertices) const {
@@ -185,7 +291,9 @@ class Collapser {
     return (b - a).cross(c - a);
   }
 
-  bool TryCollapse(uint32_t a, uint32_t b) {
+  // `tiny`: a face whose doubled area falls to this is degenerate (refused).
+  // `max_edge2`: squared length limit of the edges the collapse creates.
+  bool TryCollapse(uint32_t a, uint32_t b, double max_edge2, double tiny) {
     // The two faces on edge a–b and their opposite vertices c, d.
     uint32_t shared[2];
     int count = 0;
@@ -219,18 +327,25 @@ class Collapser {
     }
     // No vertex may fall below valence 3 (that would create a degenerate fan).
     if (na_.size() + nb_.size() < 7) return false;
-    Neighbours(c, nc_);
-    if (nc_.size() <= 3) return false;
-    Neighbours(d, nc_);
-    if (nc_.size() <= 3) return false;
+    // c and d each lose a face; on a free (closed-fan) vertex faces =
+    // neighbours, so the face count is the valence.
+    for (uint32_t w : {c, d}) {
+      if (locked_[w]) {
+        Neighbours(w, nc_);
+        if (nc_.size() <= 3) return false;
+      } else if (vfaces_[w].size() <= 3) {
+        return false;
+      }
+    }
 
     const Eigen::Vector3d p = 0.5 * (pos_[a] + pos_[b]);
-    const double max_edge = options_.max_edge_factor * options_.target_edge_length;
-    for (uint32_t w : na_) {
-      if (w != b && (pos_[w] - p).norm() > max_edge) return false;
-    }
-    for (uint32_t w : nb_) {
-      if (w != a && (pos_[w] - p).norm() > max_edge) return false;
+    if (std::isfinite(max_edge2)) {
+      for (uint32_t w : na_) {
+        if (w != b && (pos_[w] - p).squaredNorm() > max_edge2) return false;
+      }
+      for (uint32_t w : nb_) {
+        if (w != a && (pos_[w] - p).squaredNorm() > max_edge2) return false;
+      }
     }
     // Fold-over test on every face that survives the collapse.
     for (uint32_t v : {a, b}) {
@@ -244,8 +359,8 @@ class Collapser {
         }
         const Eigen::Vector3d n_new = FaceNormal(q[0], q[1], q[2]);
         const double lo = n_old.norm(), ln = n_new.norm();
-        if (ln <= 1e-12 * max_edge * max_edge) return false;
-        if (lo > 0.0 && n_old.dot(n_new) < options_.min_normal_cosine * lo * ln) return false;
+        if (ln <= tiny) return false;
+        if (lo > 0.0 && n_old.dot(n_new) < min_normal_cosine_ * lo * ln) return false;
       }
     }
 
@@ -270,7 +385,115 @@ class Collapser {
     return true;
   }
 
-  const SimplifyOptions& options_;
+  // The two faces on edge a–b, f0 traversing a→b and f1 traversing b→a, and
+  // their third vertices c (of f0) and d (of f1). False unless the edge has
+  // exactly two such faces.
+  bool EdgeFaces(uint32_t a, uint32_t b, uint32_t& f0, uint32_t& f1, uint32_t& c, uint32_t& d) const {
+    int n0 = 0, n1 = 0;
+    for (uint32_t f : vfaces_[a]) {
+      const Face& t = faces_[f];
+      const int k = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
+      if (t[(k + 1) % 3] == b) {
+        f0 = f;
+        c = t[(k + 2) % 3];
+        ++n0;
+      } else if (t[(k + 2) % 3] == b) {
+        f1 = f;
+        d = t[(k + 1) % 3];
+        ++n1;
+      }
+    }
+    return n0 == 1 && n1 == 1 && c != d;
+  }
+
+  static void Replace(Face& t, uint32_t from, uint32_t to) {
+    for (uint32_t& w : t) {
+      if (w == from) w = to;
+    }
+  }
+  void RemoveFaceOf(uint32_t v, uint32_t f) {
+    auto& list = vfaces_[v];
+    list.erase(std::remove(list.begin(), list.end(), f), list.end());
+  }
+  uint32_t NewFace(const Face& t) {
+    const uint32_t f = static_cast<uint32_t>(faces_.size());
+    faces_.push_back(t);
+    alive_f_.push_back(1);
+    for (uint32_t w : t) vfaces_[w].push_back(f);
+    return f;
+  }
+
+  // (a, b, c) + (b, a, d) → (a, m, c), (m, b, c), (b, m, d), (m, a, d).
+  bool TrySplit(uint32_t a, uint32_t b) {
+    if (!alive_v_[a] || !alive_v_[b]) return false;
+    uint32_t f0 = 0, f1 = 0, c = 0, d = 0;
+    if (!EdgeFaces(a, b, f0, f1, c, d)) return false;
+    const uint32_t m = static_cast<uint32_t>(pos_.size());
+    pos_.push_back(0.5 * (pos_[a] + pos_[b]));
+    vfaces_.emplace_back();
+    alive_v_.push_back(1);
+    locked_.push_back(0);
+    referenced_.push_back(1);
+    parent_.push_back(m);
+    mark_.push_back(0);
+    Face t0 = faces_[f0], t1 = faces_[f1];
+    Face n0 = t0, n1 = t1;
+    Replace(t0, b, m);  // (a, m, c)
+    Replace(n0, a, m);  // (m, b, c)
+    Replace(t1, a, m);  // (b, m, d)
+    Replace(n1, b, m);  // (m, a, d)
+    faces_[f0] = t0;
+    faces_[f1] = t1;
+    RemoveFaceOf(b, f0);
+    RemoveFaceOf(a, f1);
+    vfaces_[m].push_back(f0);
+    vfaces_[m].push_back(f1);
+    NewFace(n0);
+    NewFace(n1);
+    return true;
+  }
+
+  // (a, b, c) + (b, a, d) → (c, a, d) + (d, b, c).
+  bool TryFlip(uint32_t a, uint32_t b, double coplanar_cosine) {
+    if (!alive_v_[a] || !alive_v_[b]) return false;
+    uint32_t f0 = 0, f1 = 0, c = 0, d = 0;
+    if (!EdgeFaces(a, b, f0, f1, c, d)) return false;
+    if (locked_[a] || locked_[b] || locked_[c] || locked_[d]) return false;
+    // Valences (faces = neighbours on a closed fan).
+    const int va = static_cast<int>(vfaces_[a].size()), vb = static_cast<int>(vfaces_[b].size());
+    const int vc = static_cast<int>(vfaces_[c].size()), vd = static_cast<int>(vfaces_[d].size());
+    if (va <= 3 || vb <= 3) return false;
+    auto dev = [](int x) { return (x - 6) * (x - 6); };
+    const int before = dev(va) + dev(vb) + dev(vc) + dev(vd);
+    const int after = dev(va - 1) + dev(vb - 1) + dev(vc + 1) + dev(vd + 1);
+    if (after >= before) return false;
+    // c–d must not be an edge already (the flip would duplicate it).
+    for (uint32_t f : vfaces_[c]) {
+      const Face& t = faces_[f];
+      if (t[0] == d || t[1] == d || t[2] == d) return false;
+    }
+    const Eigen::Vector3d n0 = FaceNormal(pos_[a], pos_[b], pos_[c]);
+    const Eigen::Vector3d n1 = FaceNormal(pos_[b], pos_[a], pos_[d]);
+    const double l0 = n0.norm(), l1 = n1.norm();
+    if (l0 <= 0.0 || l1 <= 0.0 || n0.dot(n1) < coplanar_cosine * l0 * l1) return false;
+    const Eigen::Vector3d m0 = FaceNormal(pos_[c], pos_[a], pos_[d]);
+    const Eigen::Vector3d m1 = FaceNormal(pos_[d], pos_[b], pos_[c]);
+    // The new faces must keep the orientation of the old pair (flipping the
+    // diagonal of a non-convex quad would fold it over).
+    const Eigen::Vector3d avg = (n0 / l0 + n1 / l1).normalized();
+    const double k0 = m0.norm(), k1 = m1.norm();
+    if (k0 <= 1e-12 * l0 || k1 <= 1e-12 * l1) return false;
+    if (m0.dot(avg) < coplanar_cosine * k0 || m1.dot(avg) < coplanar_cosine * k1) return false;
+    faces_[f0] = {c, a, d};
+    faces_[f1] = {d, b, c};
+    RemoveFaceOf(b, f0);
+    RemoveFaceOf(a, f1);
+    vfaces_[d].push_back(f0);
+    vfaces_[c].push_back(f1);
+    return true;
+  }
+
+  const double min_normal_cosine_;
   std::vector<Eigen::Vector3d> pos_;
   std::vector<Face> faces_;
   std::vector<uint8_t> alive_f_;
@@ -284,13 +507,43 @@ class Collapser {
 
 }  // namespace
 
+Result<SimplifiedMesh> RemeshToEdgeLength(const TriangleMesh& input, const RemeshOptions& options) {
+  HC_RETURN_IF_ERROR(options.Validate());
+  const double target = options.target_edge_length;
+  const double high = options.split_factor * target, low = options.collapse_factor * target;
+  MeshEditor editor(input, options.min_normal_cosine);
+  size_t splits = 0, collapses = 0, flips = 0;
+  // EPVH vertices crowd along the contour generators (many per centimetre)
+  // while the cone-face strips between them are tens of centimetres long.
+  // Splitting first (Botsch & Kobbelt's order) would add thousands of
+  // vertices along the strips only to collapse them again with the crowd;
+  // collapsing the crowd first, guarded against fold-overs only, removes most
+  // of the input for a fraction of the operations, and the splits then fill
+  // the strips once.
+  collapses += editor.CollapseShortEdges(low, std::numeric_limits<double>::infinity(), /*max_passes=*/4);
+  for (int it = 0; it < options.iterations; ++it) {
+    splits += editor.SplitLongEdges(high);
+    collapses += editor.CollapseShortEdges(low, high, /*max_passes=*/3);
+    flips += editor.FlipEdges(options.flip_coplanar_cosine);
+    if (options.smoothing > 0.0) editor.SmoothTangential(options.smoothing);
+  }
+  SimplifiedMesh out = editor.Output(input.num_vertices());
+  out.collapses = collapses;
+  out.splits = splits;
+  out.flips = flips;
+  out.locked_vertices = editor.locked();
+  out.average_edge_length = out.mesh.AverageEdgeLength();
+  return out;
+}
+
 Result<SimplifiedMesh> SimplifyToEdgeLength(const TriangleMesh& input, const SimplifyOptions& options) {
   HC_RETURN_IF_ERROR(options.Validate());
-  Collapser collapser(input, options);
-  const size_t collapses = collapser.Run();
-  SimplifiedMesh out = collapser.Output(input.num_vertices());
+  MeshEditor editor(input, options.min_normal_cosine);
+  const size_t collapses =
+      editor.CollapseShortEdges(options.target_edge_length, options.max_edge_factor * options.target_edge_length);
+  SimplifiedMesh out = editor.Output(input.num_vertices());
   out.collapses = collapses;
-  out.locked_vertices = collapser.locked();
+  out.locked_vertices = editor.locked();
   out.average_edge_length = out.mesh.AverageEdgeLength();
   return out;
 }

@@ -1,14 +1,24 @@
-// Static convex segmentation (§2.4–2.5) of a ~5,000-vertex closed hull
-// (issue 7 acceptance 5: ≤ 30 ms) printed beside a simple baseline run in the
-// same process: region growing on vertex normals (Vieira & Shimada style
-// surface segmentation), the classic cheap surface-type method. Both report
-// the Rand index against the shape's true part labels.
+// Static convex segmentation (§2.4–2.5) of ~5,000-vertex hulls (issue 7
+// acceptance 5: ≤ 30 ms) printed beside a simple baseline run in the same
+// process on the same mesh: region growing on vertex normals (Vieira & Shimada
+// style surface segmentation), the classic cheap per-frame method. Both report
+// the Rand index against the true part labels.
+//
+// Hulls: an analytic stick figure (marching tetrahedra, well-shaped triangles)
+// and real EPVH hulls of the simulator's dance and handshake (rendered masks →
+// contours → EPVH), whose long thin triangles are the hard case for the
+// remeshing step. Per-stage wall and thread-CPU times are printed: on a shared
+// machine the CPU time is the figure to compare.
+//
+// Usage: tracking_segmentation_bench [runs]   (default 9 runs per hull, median)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
-#include <utility>
 #include <deque>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "core/clock.h"
@@ -18,6 +28,9 @@
 #include "tracking/mesh_graph.h"
 #include "tracking/segmentation_metrics.h"
 #include "tracking/simplify.h"
+#ifdef HULLCAST_BENCH_EPVH
+#include "tests/unit/tracking/epvh_frames.h"
+#endif
 
 namespace {
 
@@ -54,68 +67,154 @@ std::vector<int32_t> RegionGrowNormals(TriangleMesh mesh) {
   return label;
 }
 
-double CpuMs() {
+double ClockMs(clockid_t id) {
   timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  clock_gettime(id, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
-// Median wall-clock and median CPU milliseconds: the CPU time is the figure
-// to compare on a shared machine where other processes steal the cores.
+struct Timing {
+  double wall = 0.0, thread_cpu = 0.0, process_cpu = 0.0;  // medians, ms
+};
+
+// Median wall-clock, thread-CPU and process-CPU milliseconds (process CPU
+// includes helper threads, e.g. Embree's BVH build workers).
 template <typename F>
-std::pair<double, double> MedianMs(int runs, F&& f) {
-  std::vector<double> ms, cpu;
+Timing MedianMs(int runs, F&& f) {
+  std::vector<double> wall, cpu, proc;
   for (int i = 0; i < runs; ++i) {
     const Stopwatch w;
-    const double c0 = CpuMs();
+    const double c0 = ClockMs(CLOCK_THREAD_CPUTIME_ID), p0 = ClockMs(CLOCK_PROCESS_CPUTIME_ID);
     f();
-    cpu.push_back(CpuMs() - c0);
-    ms.push_back(w.ElapsedMs());
+    cpu.push_back(ClockMs(CLOCK_THREAD_CPUTIME_ID) - c0);
+    proc.push_back(ClockMs(CLOCK_PROCESS_CPUTIME_ID) - p0);
+    wall.push_back(w.ElapsedMs());
   }
-  std::sort(ms.begin(), ms.end());
-  std::sort(cpu.begin(), cpu.end());
-  return {ms[ms.size() / 2], cpu[cpu.size() / 2]};
+  auto median = [](std::vector<double>& v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  return {median(wall), median(cpu), median(proc)};
+}
+
+struct Case {
+  std::string name;
+  TriangleMesh mesh;
+  std::vector<int32_t> truth;
+};
+
+// Per-stage medians over the runs' summaries.
+struct Stages {
+  std::vector<double> wall[6], cpu[6];
+  void Add(const SegmentationSummary& s) {
+    const double w[6] = {s.ms_simplify, s.ms_interior, s.ms_graph, s.ms_visibility, s.ms_decompose, s.ms_total};
+    const double c[6] = {s.cpu_ms_simplify,   s.cpu_ms_interior,  s.cpu_ms_graph,
+                         s.cpu_ms_visibility, s.cpu_ms_decompose, s.cpu_ms_total};
+    for (int i = 0; i < 6; ++i) {
+      wall[i].push_back(w[i]);
+      cpu[i].push_back(c[i]);
+    }
+  }
+  void Print() {
+    static const char* kNames[6] = {"simplify", "interior points", "medial graph", "visible volumes", "decomposition",
+                                    "total"};
+    for (int i = 0; i < 6; ++i) {
+      std::sort(wall[i].begin(), wall[i].end());
+      std::sort(cpu[i].begin(), cpu[i].end());
+      std::printf("    %-16s %8.2f ms wall %8.2f ms cpu\n", kNames[i], wall[i][wall[i].size() / 2],
+                  cpu[i][cpu[i].size() / 2]);
+    }
+  }
+};
+
+struct Row {
+  std::string name;
+  size_t vertices;
+  Timing ours, base;
+};
+
+Row RunCase(const Case& c, int runs) {
+  SegmentationOptions options;
+  SegmentationResult result;
+  (void)SegmentConvex(c.mesh, options);  // warm-up (Embree device start, page faults)
+  Stages stages;
+  const Timing ours = MedianMs(runs, [&] {
+    result = SegmentConvex(c.mesh, options).value();
+    stages.Add(result.summary);
+  });
+  std::vector<int32_t> baseline;
+  const Timing base = MedianMs(runs, [&] { baseline = RegionGrowNormals(c.mesh); });
+  int32_t base_regions = 0;
+  for (int32_t l : baseline) base_regions = std::max(base_regions, l + 1);
+  const SegmentationSummary& s = result.summary;
+  const TopologyReport topo = AnalyzeTopology(c.mesh);
+  std::printf("== %s: %zu vertices, %zu faces%s\n", c.name.c_str(), c.mesh.num_vertices(), c.mesh.num_faces(),
+              topo.closed && topo.manifold ? "" : " (not a closed manifold)");
+  std::printf("  remeshed: %zu vertices (%zu splits, %zu collapses, %zu flips), edge %.4f m, eps %.4f m, medial nodes %zu, viewpoints %zu, "
+              "rays %zu\n",
+              s.simplified_vertices, s.splits, s.collapses, s.flips, s.average_edge_length, s.epsilon, s.medial_nodes, s.viewpoints,
+              s.rays);
+  for (const auto& w : s.warnings) std::printf("  warning: %s\n", w.c_str());
+  std::printf("  per stage (median of %d):\n", runs);
+  stages.Print();
+  std::printf("  convex segmentation (visibility): %8.2f ms wall %8.2f ms cpu (process %8.2f)  segments=%zu  rand=%.3f"
+              "  purity=%.3f\n",
+              ours.wall, ours.thread_cpu, ours.process_cpu, result.segments.size(), RandIndex(result.primary, c.truth),
+              SegmentPurity(result.segments, c.truth).weighted);
+  std::printf("  baseline (normal region growing): %8.2f ms wall %8.2f ms cpu (process %8.2f)  regions=%d   "
+              "rand=%.3f\n",
+              base.wall, base.thread_cpu, base.process_cpu, base_regions, RandIndex(baseline, c.truth));
+  return {c.name, c.mesh.num_vertices(), ours, base};
 }
 
 }  // namespace
 
-int main() {
-  // The stick figure at a grid cell that gives about 5,000 vertices, like an
-  // EPVH hull of one actor.
-  // Marching tetrahedra at 2 cm, then simplified to ~5,000 vertices: an EPVH
-  // hull of one actor has about that many.
-  const TriangleMesh fine = testing::MeshCapsuleUnion(testing::StickFigure(), 0.02);
-  SimplifyOptions pre;
-  pre.target_edge_length = std::sqrt(2.0 * fine.SurfaceArea() / (std::sqrt(3.0) * 5000.0)) * 0.85;
-  SimplifiedMesh coarse = SimplifyToEdgeLength(fine, pre).value();
-  TriangleMesh mesh = std::move(coarse.mesh);
-  std::vector<int32_t> truth(mesh.num_vertices(), -1);
-  for (size_t v = 0; v < fine.num_vertices(); ++v) {
-    truth[coarse.vertex_of_input[v].value] = fine.int_attributes.at("part")[v];
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 9;
+  std::vector<Case> cases;
+  {
+    // Marching tetrahedra at 2 cm, then simplified to ~5,000 vertices: an
+    // EPVH hull of one actor has about that many.
+    const TriangleMesh fine = testing::MeshCapsuleUnion(testing::StickFigure(), 0.02);
+    SimplifyOptions pre;
+    pre.target_edge_length = std::sqrt(2.0 * fine.SurfaceArea() / (std::sqrt(3.0) * 5000.0)) * 0.85;
+    SimplifiedMesh coarse = SimplifyToEdgeLength(fine, pre).value();
+    Case c{"analytic stick figure", std::move(coarse.mesh), {}};
+    c.truth.assign(c.mesh.num_vertices(), -1);
+    for (size_t v = 0; v < fine.num_vertices(); ++v) {
+      c.truth[coarse.vertex_of_input[v].value] = fine.int_attributes.at("part")[v];
+    }
+    cases.push_back(std::move(c));
   }
-  std::printf("mesh: %zu vertices, %zu faces\n", mesh.num_vertices(), mesh.num_faces());
-
-  SegmentationOptions options;
-  SegmentationResult result;
-  (void)SegmentConvex(mesh, options);  // warm-up (Embree device start)
-  const auto ours = MedianMs(15, [&] { result = SegmentConvex(mesh, options).value(); });
-  // The first step alone, to see its share of the figure.
-  SimplifyOptions simplify_only;
-  simplify_only.target_edge_length = std::sqrt(2.0 * mesh.SurfaceArea() / (std::sqrt(3.0) * options.target_vertices));
-  const auto simp = MedianMs(15, [&] { (void)SimplifyToEdgeLength(mesh, simplify_only); });
-  std::printf("of which simplification %zu -> ~%zu vertices: %.2f ms wall %.2f ms cpu\n", mesh.num_vertices(),
-              result.summary.simplified_vertices, simp.first, simp.second);
-  std::vector<int32_t> baseline;
-  const auto base = MedianMs(15, [&] { baseline = RegionGrowNormals(mesh); });
-  int32_t base_regions = 0;
-  for (int32_t l : baseline) base_regions = std::max(base_regions, l + 1);
-
-  std::printf("%s\n", result.summary.ToString().c_str());
-  std::printf("convex segmentation (visibility): %8.2f ms wall %8.2f ms cpu  segments=%zu  rand=%.3f  purity=%.3f\n",
-              ours.first, ours.second, result.segments.size(), RandIndex(result.primary, truth),
-              SegmentPurity(result.segments, truth).weighted);
-  std::printf("baseline (normal region growing): %8.2f ms wall %8.2f ms cpu  regions=%d   rand=%.3f\n", base.first,
-              base.second, base_regions, RandIndex(baseline, truth));
-  std::printf("cpu time ratio ours/baseline: %.2f  (target: ours <= 30 ms)\n", ours.second / base.second);
+#ifdef HULLCAST_BENCH_EPVH
+  // EPVH hulls of the simulator (8 cameras, 640×480).
+  for (const auto& [motion, frames] : std::vector<std::pair<std::string, std::vector<int64_t>>>{
+           {"dance", {0, 40, 80}}, {"handshake", {0, 50}}}) {
+    sim::SimOptions o;
+    o.motion = motion;
+    auto studio = sim::Studio::Create(o);
+    if (!studio.ok()) {
+      std::printf("simulator %s: %s\n", motion.c_str(), studio.status().ToString().c_str());
+      continue;
+    }
+    for (int64_t f : frames) {
+      auto hull = testing::MakeEpvhHull(**studio, f);
+      if (!hull.ok()) {
+        std::printf("EPVH %s frame %ld: %s\n", motion.c_str(), static_cast<long>(f), hull.status().ToString().c_str());
+        continue;
+      }
+      cases.push_back({"EPVH " + motion + " frame " + std::to_string(f), std::move(hull->hull), std::move(hull->truth)});
+    }
+  }
+#endif
+  std::vector<Row> rows;
+  for (const Case& c : cases) rows.push_back(RunCase(c, runs));
+  std::printf("\nsummary (median of %d runs; target: ours <= 30 ms for a ~5,000-vertex hull)\n", runs);
+  std::printf("  %-28s %6s %10s %10s %10s %10s %8s\n", "hull", "V", "ours wall", "ours cpu", "base wall", "base cpu",
+              "cpu ratio");
+  for (const Row& r : rows) {
+    std::printf("  %-28s %6zu %10.2f %10.2f %10.2f %10.2f %8.1f\n", r.name.c_str(), r.vertices, r.ours.wall,
+                r.ours.thread_cpu, r.base.wall, r.base.thread_cpu, r.ours.thread_cpu / r.base.thread_cpu);
+  }
   return 0;
 }

@@ -5,40 +5,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <opencv2/core.hpp>
-
-#include "recon/contours.h"
-#include "recon/epvh.h"
-#include "simulator/studio.h"
+#include "tests/unit/tracking/epvh_frames.h"
 #include "tracking/convex_segmentation.h"
 #include "tracking/segmentation_metrics.h"
 
 namespace hullcast::tracking {
 namespace {
 
-struct HullFrame {
-  TriangleMesh hull;
-  std::vector<int32_t> truth;  // transferred part labels
-};
-
-HullFrame MakeHull(const sim::Studio& studio, int64_t index) {
-  HullFrame out;
-  std::vector<recon::EpvhView> views;
-  for (int c = 0; c < studio.num_cameras(); ++c) {
-    cv::Mat mask;
-    EXPECT_TRUE(studio.RenderMask(index, c, &mask).ok());
-    auto contours = recon::ExtractContours(mask);
-    EXPECT_TRUE(contours.ok()) << contours.status().ToString();
-    views.push_back({studio.cameras()[c], contours->silhouette});
-  }
-  auto epvh = recon::ComputeEpvh(views);
-  EXPECT_TRUE(epvh.ok()) << epvh.status().ToString();
-  out.hull = epvh->mesh;
-  auto frame = studio.Render(index, /*images=*/false, /*truth=*/true);
-  EXPECT_TRUE(frame.ok());
-  out.truth = TransferLabels(frame->truth.positions, frame->truth.int_attributes.at("part"), out.hull.positions);
-  return out;
-}
+using testing::HullFrame;
+using testing::MakeEpvhHull;
 
 TEST(EpvhHulls, DanceFramesSegmentIntoParts) {
   sim::SimOptions o;
@@ -48,7 +23,9 @@ TEST(EpvhHulls, DanceFramesSegmentIntoParts) {
   double rand_sum = 0.0;
   int frames = 0;
   for (int64_t index : {0, 40, 80}) {
-    const HullFrame f = MakeHull(**studio, index);
+    auto made = MakeEpvhHull(**studio, index);
+    ASSERT_TRUE(made.ok()) << made.status().ToString();
+    const HullFrame& f = *made;
     ASSERT_GT(f.hull.num_vertices(), 100u);
     auto r = SegmentConvex(f.hull);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
