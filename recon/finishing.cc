@@ -105,7 +105,10 @@ Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camer
   auto colour_vertex = [&](size_t v) {
     const Eigen::Vector3d& x = mesh.positions[v];
     const Eigen::Vector3d& n = mesh.normals[v];
-    std::vector<std::array<float, 3>> samples;
+    // Per-thread scratch: one heap allocation per thread, not per vertex.
+    thread_local std::vector<std::array<float, 3>> samples;
+    thread_local std::vector<float> ch;
+    samples.clear();
     size_t local_rays = 0, local_occ = 0;
     for (size_t c = 0; c < cameras.size(); ++c) {
       const Eigen::Vector3d to = centres[c] - x;
@@ -151,8 +154,7 @@ Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camer
     seen_total += samples.size();
     Rgb8 out;
     for (int k = 0; k < 3; ++k) {
-      std::vector<float> ch;
-      ch.reserve(samples.size());
+      ch.clear();
       for (const auto& sm : samples) ch.push_back(sm[k]);
       const size_t mid = ch.size() / 2;
       std::nth_element(ch.begin(), ch.begin() + mid, ch.end());

@@ -16,9 +16,14 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "core/clock.h"
+#include "proto/convert.h"
 #include "recon/contours.h"
 #include "recon/epvh.h"
+#include "recon/worker.h"
 #include "simulator/studio.h"
 #include "tests/unit/recon/voxel_carving.h"
 
@@ -63,6 +68,79 @@ Run BestEpvh(const std::vector<EpvhView>& views, bool parallel, int repeats, Epv
     *last = std::move(*h);
   }
   return best;
+}
+
+// The live worker's finishing on one frame of the same room: colour from the
+// views' JPEGs (made as capture/jpeg.cc does: INTER_AREA downscale, BGR JPEG
+// at quality 85) and Draco, printed as the worker's stage times.
+void Finishing(const sim::Studio& studio, int index, int downscale) {
+  auto frame = studio.Render(index, /*images=*/true, /*truth=*/false);
+  if (!frame.ok()) {
+    std::printf("finishing: render: %s\n", frame.status().ToString().c_str());
+    return;
+  }
+  std::vector<CameraCalibration> calibration;
+  v1::ViewSet set;
+  set.set_schema_version(proto::kSchemaVersion);
+  set.set_frame_id(uint64_t(index));
+  size_t jpeg_bytes = 0;
+  for (int c = 0; c < studio.num_cameras(); ++c) {
+    calibration.push_back({studio.camera_ids()[c], studio.cameras()[c]});
+    cv::Mat mask;
+    if (!studio.RenderMask(index, c, &mask).ok()) return;
+    auto ct = ExtractContours(mask);
+    if (!ct.ok()) return;
+    v1::SilhouetteFrame* f = set.add_views();
+    f->set_schema_version(proto::kSchemaVersion);
+    f->set_camera_id(studio.camera_ids()[c]);
+    f->set_camera_index(uint32_t(c));
+    f->set_frame_id(uint64_t(index));
+    f->set_width(uint32_t(mask.cols));
+    f->set_height(uint32_t(mask.rows));
+    proto::SilhouetteToProto(ct->silhouette, f);
+    cv::Mat bgr, small;
+    cv::cvtColor(frame->views[c].rgb, bgr, cv::COLOR_RGB2BGR);
+    cv::resize(bgr, small, cv::Size(bgr.cols / downscale, bgr.rows / downscale), 0, 0, cv::INTER_AREA);
+    std::vector<uint8_t> jpeg;
+    cv::imencode(".jpg", small, jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
+    jpeg_bytes += jpeg.size();
+    f->set_jpeg(jpeg.data(), jpeg.size());
+    f->set_jpeg_downscale(uint32_t(downscale));
+    set.add_expected_camera_ids(studio.camera_ids()[c]);
+  }
+  for (v1::GeometryEncoding enc : {v1::GEOMETRY_ENCODING_RAW, v1::GEOMETRY_ENCODING_DRACO}) {
+    WorkerOptions o;
+    o.encoding = enc;
+    auto worker = Worker::Create(calibration, o);
+    if (!worker.ok()) return;
+    double best_colour = 1e300, best_encode = 1e300, best_total = 1e300;
+    size_t bytes = 0;
+    double best_cpu = 1e300;
+    for (int r = 0; r < 3; ++r) {
+      const double c0 = CpuMs(CLOCK_PROCESS_CPUTIME_ID);
+      auto m = worker->Process(set);
+      best_cpu = std::min(best_cpu, CpuMs(CLOCK_PROCESS_CPUTIME_ID) - c0);
+      if (!m.ok()) {
+        std::printf("finishing: %s\n", m.status().ToString().c_str());
+        return;
+      }
+      int64_t epvh_end = 0, colour_end = 0, encode_end = 0;
+      for (const auto& e : m->times().extra()) {
+        if (e.stage() == "epvh_topology") epvh_end = e.wall_ns();
+        if (e.stage() == "colour") colour_end = e.wall_ns();
+        if (e.stage() == "draco_encode") encode_end = e.wall_ns();
+      }
+      best_colour = std::min(best_colour, (colour_end - epvh_end) * 1e-6);
+      if (encode_end) best_encode = std::min(best_encode, (encode_end - colour_end) * 1e-6);
+      best_total = std::min(best_total, m->stats().recon_ms());
+      bytes = m->ByteSizeLong();
+    }
+    std::printf("finishing (worker, %s): %d views with JPEG at downscale %d (%zu bytes in all): colour %.1f ms%s, "
+                "worker total %.1f ms (process cpu %.1f ms), MeshFrame %zu bytes; %s\n",
+                enc == v1::GEOMETRY_ENCODING_DRACO ? "draco" : "raw", studio.num_cameras(), downscale, jpeg_bytes,
+                best_colour, enc == v1::GEOMETRY_ENCODING_DRACO ? (", draco encode " + std::to_string(best_encode) + " ms").c_str() : "",
+                best_total, best_cpu, bytes, worker->summary().ToString().c_str());
+  }
 }
 
 }  // namespace
@@ -157,5 +235,6 @@ int main(int argc, char** argv) {
       so.motion.c_str(), frames, sum_contour / frames, sum_faces / frames, Median(contours_ms), Median(serial),
       Median(serial_cpu), Median(parallel), Median(parallel_cpu), Median(voxel), Median(ratio),
       std::min(Median(serial), Median(parallel)) <= 8.0 ? "met" : "NOT met", open);
+  Finishing(**studio, 0, 2);
   return 0;
 }
