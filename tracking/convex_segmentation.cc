@@ -105,6 +105,88 @@ struct NodeSegment {
   int depth;
 };
 
+// Distance from a point to the surface (its nearest vertex) as the bridge test
+// of §2.5.1 asks it, thousands of times per frame along bridges between ring
+// vertices: answered from a lazily filled grid of cell-centre distances
+// where that decides it, by a kd-tree query otherwise. The distance is
+// 1-Lipschitz, so a cell centre at distance d_c bounds every point of its
+// cell to [d_c - r, d_c + r] (r = half the cell diagonal): "within the limit"
+// and "beyond it" are exact whenever the interval does not straddle the
+// limit. The side of a far point is taken from the normal of the cell
+// centre's nearest vertex, which for a point more than ε off the surface is
+// the nearest vertex or one next to it.
+class SurfaceDistanceGrid {
+ public:
+  SurfaceDistanceGrid(const TriangleMesh& mesh, const PointIndex& index, double limit)
+      : mesh_(mesh), index_(index), limit_(limit) {
+    if (mesh.positions.empty() || !(limit > 0.0)) return;
+    lo_ = hi_ = mesh.positions[0];
+    for (const auto& p : mesh.positions) {
+      lo_ = lo_.cwiseMin(p);
+      hi_ = hi_.cwiseMax(p);
+    }
+    // Cells of limit/5 (r ≈ 0.17 limit: most samples decided by the grid),
+    // coarser if the box would need more than about half a million cells (a
+    // crowd of actors).
+    cell_ = limit / 5.0;
+    const Eigen::Vector3d span = hi_ - lo_;
+    while (((span / cell_).array() + 1.0).prod() > 5e5) cell_ *= 1.5;
+    for (int k = 0; k < 3; ++k) dims_[k] = static_cast<int64_t>(std::floor(span[k] / cell_)) + 1;
+    radius_ = 0.5 * std::sqrt(3.0) * cell_;
+    // Reused per thread: a fresh allocation of this size every frame costs
+    // more in page faults than the queries it saves.
+    thread_local std::vector<uint32_t> nearest;
+    thread_local std::vector<float> distance;
+    nearest.assign(static_cast<size_t>(dims_[0] * dims_[1] * dims_[2]), kUnknown);
+    distance.resize(nearest.size());
+    nearest_ = &nearest;
+    distance_ = &distance;
+  }
+
+  // True when p lies farther than the limit from the surface, outside it.
+  bool FarOutside(const Eigen::Vector3d& p) {
+    if (!nearest_) return false;
+    int64_t c[3];
+    for (int k = 0; k < 3; ++k) {
+      c[k] = static_cast<int64_t>(std::floor((p[k] - lo_[k]) / cell_));
+      if (c[k] < 0 || c[k] >= dims_[k]) return ExactFarOutside(p);  // off the box (rounding)
+    }
+    const size_t i = static_cast<size_t>((c[2] * dims_[1] + c[1]) * dims_[0] + c[0]);
+    std::vector<uint32_t>& nearest = *nearest_;
+    if (nearest[i] == kUnknown) {
+      const Eigen::Vector3d centre = lo_ + cell_ * Eigen::Vector3d(c[0] + 0.5, c[1] + 0.5, c[2] + 0.5);
+      double d2 = 0.0;
+      nearest[i] = index_.Nearest(centre, &d2);
+      (*distance_)[i] = static_cast<float>(std::sqrt(d2));
+    }
+    const double dc = (*distance_)[i];
+    if (dc + radius_ <= limit_) return false;
+    if (dc - radius_ > limit_) {
+      const uint32_t u = nearest[i];
+      return (p - mesh_.positions[u]).dot(mesh_.normals[u]) > 0.0;
+    }
+    return ExactFarOutside(p);
+  }
+
+ private:
+  static constexpr uint32_t kUnknown = UINT32_MAX;
+  bool ExactFarOutside(const Eigen::Vector3d& p) const {
+    double d2 = 0.0;
+    const uint32_t u = index_.Nearest(p, &d2);
+    if (u == kUnknown || d2 <= limit_ * limit_) return false;
+    return (p - mesh_.positions[u]).dot(mesh_.normals[u]) > 0.0;
+  }
+
+  const TriangleMesh& mesh_;
+  const PointIndex& index_;
+  double limit_;
+  Eigen::Vector3d lo_ = Eigen::Vector3d::Zero(), hi_ = Eigen::Vector3d::Zero();
+  double cell_ = 1.0, radius_ = 0.0;
+  int64_t dims_[3] = {0, 0, 0};
+  std::vector<uint32_t>* nearest_ = nullptr;  // per cell: nearest vertex of its centre, or kUnknown
+  std::vector<float>* distance_ = nullptr;    // and its distance
+};
+
 class Segmenter {
  public:
   Segmenter(const TriangleMesh& mesh, const VertexGraph& vgraph, const MedialGraph& graph, const RayScene& scene,
@@ -119,6 +201,7 @@ class Segmenter {
         eps_(eps),
         summary_(summary),
         oracle_(mesh, scene, options.visibility_margin_edges * edge),
+        distance_grid_(mesh, surface_index, eps + 0.5 * edge),
         node_segments_(graph.num_nodes()) {}
 
   // Algorithm 1: viewpoints in order of ρ until no node is free.
@@ -201,18 +284,13 @@ class Segmenter {
   // about half an edge, hence the half-edge allowance); the side from that
   // vertex's normal, which is reliable because the nearest surface point's
   // normal points at the query.
-  bool BridgeOutside(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  bool BridgeOutside(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     const Eigen::Vector3d d = b - a;
     const double len = d.norm();
     const double step = std::max(0.5 * eps_, 0.5 * edge_);
     const int samples = static_cast<int>(std::floor(len / step));
-    const double limit = eps_ + 0.5 * edge_;
     for (int i = 1; i <= samples; ++i) {
-      const Eigen::Vector3d p = a + d * (static_cast<double>(i) / (samples + 1));
-      double d2 = 0.0;
-      const uint32_t u = surface_index_.Nearest(p, &d2);
-      if (d2 <= limit * limit) continue;
-      if ((p - mesh_.positions[u]).dot(mesh_.normals[u]) > 0.0) return true;
+      if (distance_grid_.FarOutside(a + d * (static_cast<double>(i) / (samples + 1)))) return true;
     }
     return false;
   }
@@ -226,7 +304,7 @@ class Segmenter {
     return out;
   }
 
-  bool Compatible(uint32_t ta, uint32_t tb) const {
+  bool Compatible(uint32_t ta, uint32_t tb) {
     const std::vector<uint32_t> ra = RingSamples(ta), rb = RingSamples(tb);
     for (uint32_t va : ra) {
       for (uint32_t vb : rb) {
@@ -236,7 +314,7 @@ class Segmenter {
     return true;
   }
 
-  bool AllCompatible(const std::vector<uint32_t>& tips) const {
+  bool AllCompatible(const std::vector<uint32_t>& tips) {
     // Farthest pairs first: they are the likeliest to bridge a concavity.
     std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> pairs;
     for (size_t i = 0; i < tips.size(); ++i) {
@@ -331,6 +409,9 @@ class Segmenter {
   double edge_, eps_;
   SegmentationSummary& summary_;
   VisibilityOracle oracle_;
+  // The bridge limit is ε plus half an edge: the distance is taken to the
+  // nearest vertex, an overestimate by at most about half an edge.
+  SurfaceDistanceGrid distance_grid_;
   std::vector<NodeSegment> segments_;
   std::vector<std::vector<uint32_t>> node_segments_;
 };
