@@ -9,3 +9,13 @@ foreach(lib proto capture recon tracking simulator server)
   endif()
 endforeach()
 target_link_libraries(hullcast PRIVATE ${app_libs} CLI11::CLI11)
+
+# `cmake --install build` (default prefix /usr/local): the executable, the
+# viewer with its three.js from npm, and the deploy configs and systemd units
+# (deploy/systemd/*.service expect these paths).
+install(TARGETS hullcast RUNTIME DESTINATION bin)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/server/web/ DESTINATION share/hullcast/web
+        PATTERN "package*.json" EXCLUDE PATTERN "playwright-core" EXCLUDE)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/configs/ DESTINATION share/hullcast/configs
+        PATTERN "*.in" EXCLUDE)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/systemd/ DESTINATION lib/systemd/system)

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "capture/capture_daemon.h"
 #include "core/log.h"
 
@@ -31,13 +32,8 @@ struct CaptureArgs {
 
 int Run(const CaptureArgs& a, const CommandContext& ctx) {
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
-  auto room = LoadStudioConfig(path);
-  if (!room.ok()) {
-    std::cerr << "hullcast capture: " << room.status().ToString() << "\n";
-    return 2;
-  }
-  // The endpoints as this capture host sees them (hosts[].endpoints).
-  auto config = room->ForHost(a.host);
+  // The endpoints as this capture host sees them (hosts[].endpoints), CURVE when keyed.
+  auto config = LoadRoomConfig(path, a.host);
   if (!config.ok()) {
     std::cerr << "hullcast capture: " << config.status().ToString() << "\n";
     return 2;

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "core/config.h"
 #include "server/player.h"
 
@@ -22,7 +23,7 @@ struct PlayArgs {
 };
 
 int RunPlay(const PlayArgs& a, const CommandContext& ctx) {
-  auto config = LoadStudioConfig(!a.config.empty() ? a.config : ctx.config_path);
+  auto config = LoadRoomConfig(!a.config.empty() ? a.config : ctx.config_path);
   if (!config.ok()) {
     std::cerr << "hullcast play: " << config.status().ToString() << "\n";
     return 2;

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "recon/recon_daemon.h"
@@ -46,7 +47,7 @@ Result<std::vector<CameraCalibration>> Cameras(const StudioConfig& config, const
 
 int Run(const ReconArgs& a, const CommandContext& ctx) {
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
-  auto config = LoadStudioConfig(path);
+  auto config = LoadRoomConfig(path);
   if (!config.ok()) {
     std::cerr << "hullcast recon: " << config.status().ToString() << "\n";
     return 2;

@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "core/config.h"
 #include "server/recorder.h"
 
@@ -24,7 +25,7 @@ struct RecordArgs {
 };
 
 int RunRecord(const RecordArgs& a, const CommandContext& ctx) {
-  auto config = LoadStudioConfig(!a.config.empty() ? a.config : ctx.config_path);
+  auto config = LoadRoomConfig(!a.config.empty() ? a.config : ctx.config_path);
   if (!config.ok()) {
     std::cerr << "hullcast record: " << config.status().ToString() << "\n";
     return 2;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "tracking/track_service.h"
@@ -28,7 +29,7 @@ struct TrackArgs {
 
 int Run(const TrackArgs& a, const CommandContext& ctx) {
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
-  auto config = LoadStudioConfig(path);
+  auto config = LoadRoomConfig(path);
   if (!config.ok()) {
     std::cerr << "hullcast track: " << config.status().ToString() << "\n";
     return 2;

@@ -205,8 +205,58 @@ Result<Endpoint> Endpoint::Parse(std::string_view spec, Attach default_attach) {
 
 std::string Endpoint::ToString() const { return (attach == Attach::kBind ? "@" : ">") + address; }
 
-Result<zmq::socket_t> MakeSocket(zmq::socket_type type, const Endpoint& endpoint, const SocketOptions& options) {
-  HC_RETURN_IF_ERROR(options.Validate());
+namespace {
+
+struct ProcessCurve {
+  std::mutex mu;
+  std::optional<CurveOptions> server, client;
+};
+ProcessCurve& TheProcessCurve() {
+  static ProcessCurve* curve = new ProcessCurve;  // never destroyed: sockets may close at exit
+  return *curve;
+}
+
+}  // namespace
+
+Result<std::optional<CurveOptions>> CurveFor(const SecurityConfig& security, Attach attach) {
+  if (!security.curve_enabled()) return std::optional<CurveOptions>();
+  if (attach == Attach::kBind) {
+    if (security.server_secret_key.empty()) {
+      return InvalidArgumentError("security: server_secret_key is needed to bind with CURVE");
+    }
+    CurveOptions server = CurveOptions::Server({security.server_public_key, security.server_secret_key});
+    HC_RETURN_IF_ERROR(server.Validate().WithContext("security"));
+    return std::optional(server);
+  }
+  CurveKeyPair own{security.client_public_key, security.client_secret_key};
+  if (own.secret_key.empty()) {
+    HC_ASSIGN_OR_RETURN(own, GenerateCurveKeyPair());
+  } else if (own.public_key.empty()) {
+    HC_ASSIGN_OR_RETURN(own.public_key, CurvePublicKey(own.secret_key));
+  }
+  CurveOptions client = CurveOptions::Client(own, security.server_public_key);
+  HC_RETURN_IF_ERROR(client.Validate().WithContext("security"));
+  return std::optional(client);
+}
+
+Status InstallProcessCurve(const SecurityConfig& security) {
+  HC_ASSIGN_OR_RETURN(auto server, CurveFor(security, Attach::kBind));
+  HC_ASSIGN_OR_RETURN(auto client, CurveFor(security, Attach::kConnect));
+  ProcessCurve& pc = TheProcessCurve();
+  std::lock_guard lock(pc.mu);
+  pc.server = std::move(server);
+  pc.client = std::move(client);
+  return Status::Ok();
+}
+
+Result<zmq::socket_t> MakeSocket(zmq::socket_type type, const Endpoint& endpoint, const SocketOptions& given) {
+  HC_RETURN_IF_ERROR(given.Validate());
+  SocketOptions options = given;
+  if (!options.curve && endpoint.address.rfind("inproc://", 0) != 0) {
+    ProcessCurve& pc = TheProcessCurve();
+    std::lock_guard lock(pc.mu);
+    options.curve = endpoint.attach == Attach::kBind ? pc.server : pc.client;
+  }
   HC_ASSIGN_OR_RETURN(Endpoint checked, Endpoint::Parse(endpoint.address, endpoint.attach));
   if (checked.attach != endpoint.attach) return InvalidArgumentError("endpoint prefix conflicts with attach");
   // A connecting socket may name several peers, comma-separated: an assembler's

@@ -39,6 +39,7 @@
 #include <zmq.hpp>
 
 #include "core/clock.h"
+#include "core/config.h"
 #include "core/status.h"
 
 namespace hullcast::transport {
@@ -123,6 +124,20 @@ struct Endpoint {
   static Result<Endpoint> Parse(std::string_view spec, Attach default_attach);
   std::string ToString() const;  // with its prefix
 };
+
+// --- CURVE from the studio config ----------------------------------------------
+
+// DESIGN.md §2: with keys in the config's security section, binding sockets
+// are CURVE servers and connecting sockets clients. nullopt without keys. A
+// client without configured keys uses a fresh pair (the server accepts any
+// client that knows its public key).
+Result<std::optional<CurveOptions>> CurveFor(const SecurityConfig& security, Attach attach);
+// Process-wide CURVE: afterwards every tcp:// or ipc:// socket that
+// MakeSocket creates without an explicit `options.curve` gets CurveFor(security,
+// its attach), so one call at a daemon's start-up covers all of its links to
+// other hosts and none is forgotten. inproc:// stays plain. Keys are checked
+// here; without keys it does nothing.
+Status InstallProcessCurve(const SecurityConfig& security);
 
 // Creates a socket in Context(), applies options, then binds or connects.
 // Errors (bad endpoint, address in use, invalid options) are returned.

@@ -37,7 +37,7 @@ Result<std::pair<zmq::socket_t, std::string>> Open(zmq::socket_type type, const 
                                                    const SecurityConfig& security, const std::string& what) {
   auto endpoint = transport::Endpoint::Parse(spec, default_attach);
   if (!endpoint.ok()) return endpoint.status().WithContext(what);
-  HC_ASSIGN_OR_RETURN(so.curve, CurveFor(security, endpoint->attach));
+  HC_ASSIGN_OR_RETURN(so.curve, transport::CurveFor(security, endpoint->attach));
   auto socket = transport::MakeSocket(type, *endpoint, so);
   if (!socket.ok()) return socket.status().WithContext(what + " " + endpoint->ToString());
   std::string address =
@@ -132,25 +132,6 @@ Result<std::vector<CameraCalibration>> LoadReconCalibration(const StudioConfig& 
     if (!calibrated.count(c.id)) return NotFoundError(path + ": camera '" + c.id + "' of the config is not calibrated");
   }
   return cameras;
-}
-
-Result<std::optional<transport::CurveOptions>> CurveFor(const SecurityConfig& security, transport::Attach attach) {
-  if (!security.curve_enabled()) return std::optional<transport::CurveOptions>();
-  if (attach == transport::Attach::kBind) {
-    if (security.server_secret_key.empty()) {
-      return InvalidArgumentError("security: server_secret_key is needed to bind with CURVE");
-    }
-    return std::optional(transport::CurveOptions::Server({security.server_public_key, security.server_secret_key}));
-  }
-  transport::CurveKeyPair own{security.client_public_key, security.client_secret_key};
-  if (own.secret_key.empty()) {
-    // The server accepts any client that knows its public key, so a client
-    // without configured keys uses a fresh pair.
-    HC_ASSIGN_OR_RETURN(own, transport::GenerateCurveKeyPair());
-  } else if (own.public_key.empty()) {
-    HC_ASSIGN_OR_RETURN(own.public_key, transport::CurvePublicKey(own.secret_key));
-  }
-  return std::optional(transport::CurveOptions::Client(own, security.server_public_key));
 }
 
 Result<ReconRole> ParseReconRole(const std::string& name) {

@@ -78,9 +78,7 @@ struct ReconOptions {
 // cameras from another source, e.g. the simulator).
 Result<std::vector<CameraCalibration>> LoadReconCalibration(const StudioConfig& config, const ReconOptions& options);
 
-// CURVE options for a socket that binds (server) or connects (client); nullopt
-// without keys in the config.
-Result<std::optional<transport::CurveOptions>> CurveFor(const SecurityConfig& security, transport::Attach attach);
+// CURVE options by attach direction: transport::CurveFor (core/transport.h).
 
 // Shared by the daemons: the loop runs until `stop` becomes true, waking at
 // least every `poll_ms` to look at it.
