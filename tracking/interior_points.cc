@@ -39,32 +39,50 @@ InteriorPoints ComputeInteriorPoints(const TriangleMesh& mesh, const VertexGraph
   const double t_near = 1e-3 * edge;
   const double cone = options.cone_half_angle_deg * std::numbers::pi / 180.0;
 
-  std::vector<double> hits;
+  // All thickness rays in one batch (Embree's stream API), the cone of each
+  // vertex contiguous.
+  const size_t per = static_cast<size_t>(options.cone_rays);
+  std::vector<Eigen::Vector3d> origins, dirs;
+  origins.reserve(n * per);
+  dirs.reserve(n * per);
+  std::vector<uint8_t> cast(n, 0);
   for (size_t v = 0; v < n; ++v) {
     const Eigen::Vector3d& p = mesh.positions[v];
     const Eigen::Vector3d inward = -mesh.normals[v];
     if (inward.squaredNorm() < 0.5) continue;  // zero normal: no face of non-zero area
+    cast[v] = 1;
     // An orthonormal frame around the inward direction for the cone rays.
     const Eigen::Vector3d helper = std::abs(inward.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
     const Eigen::Vector3d u = inward.cross(helper).normalized();
     const Eigen::Vector3d w = inward.cross(u);
-    hits.clear();
     for (int r = 0; r < options.cone_rays; ++r) {
       Eigen::Vector3d dir = inward;
       if (r > 0) {
         const double phi = 2.0 * std::numbers::pi * (r - 1) / (options.cone_rays - 1);
         dir = std::cos(cone) * inward + std::sin(cone) * (std::cos(phi) * u + std::sin(phi) * w);
       }
-      const double t = scene.FirstHit(p, dir, t_near, std::numeric_limits<double>::infinity());
+      origins.push_back(p);
+      dirs.push_back(dir);
+    }
+  }
+  std::vector<double> t_hit;
+  scene.FirstHitBatch(origins, dirs, t_near, t_hit);
+  std::vector<double> hits;
+  size_t ray = 0;
+  for (size_t v = 0; v < n; ++v) {
+    if (!cast[v]) continue;
+    const Eigen::Vector3d inward = -mesh.normals[v];
+    hits.clear();
+    for (size_t r = 0; r < per; ++r, ++ray) {
       // Project the cone ray's hit on the normal: the thickness along the normal.
-      if (std::isfinite(t)) hits.push_back(t * dir.dot(inward));
+      if (std::isfinite(t_hit[ray])) hits.push_back(t_hit[ray] * dirs[ray].dot(inward));
     }
     if (!hits.empty()) out.thickness[v] = Median(hits);
   }
 
   // Fill misses from their neighbours (several passes reach into larger holes).
   for (size_t v = 0; v < n; ++v) out.misses += std::isnan(out.thickness[v]) ? 1 : 0;
-  for (int pass = 0; pass < 8; ++pass) {
+  for (int pass = 0; pass < 8 && out.misses > 0; ++pass) {
     bool changed = false;
     std::vector<double> next = out.thickness;
     for (uint32_t v = 0; v < n; ++v) {
@@ -90,19 +108,25 @@ InteriorPoints ComputeInteriorPoints(const TriangleMesh& mesh, const VertexGraph
   // ran along a limb (the end cap of a capsule sees the whole limb) is replaced.
   {
     std::vector<double> cleaned = out.thickness;
-    std::vector<uint32_t> ring;
+    // The 2-ring is gathered with per-vertex stamps (no sort): this loop
+    // visits ~40 neighbour entries per vertex.
+    std::vector<uint32_t> stamp(n, UINT32_MAX);
     for (uint32_t v = 0; v < n; ++v) {
-      ring.clear();
+      hits.clear();
+      stamp[v] = v;
       for (uint32_t e = graph.offsets[v]; e < graph.offsets[v + 1]; ++e) {
         const uint32_t a = graph.targets[e];
-        ring.push_back(a);
-        for (uint32_t e2 = graph.offsets[a]; e2 < graph.offsets[a + 1]; ++e2) ring.push_back(graph.targets[e2]);
-      }
-      std::sort(ring.begin(), ring.end());
-      ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-      hits.clear();
-      for (uint32_t a : ring) {
-        if (a != v) hits.push_back(out.thickness[a]);
+        if (stamp[a] != v) {
+          stamp[a] = v;
+          hits.push_back(out.thickness[a]);
+        }
+        for (uint32_t e2 = graph.offsets[a]; e2 < graph.offsets[a + 1]; ++e2) {
+          const uint32_t b = graph.targets[e2];
+          if (stamp[b] != v) {
+            stamp[b] = v;
+            hits.push_back(out.thickness[b]);
+          }
+        }
       }
       if (hits.size() < 3) continue;
       const double med = Median(hits);

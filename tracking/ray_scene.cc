@@ -1,5 +1,6 @@
 #include "tracking/ray_scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -116,6 +117,41 @@ double RayScene::FirstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& 
   rtcIntersect1(impl_->scene, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::numeric_limits<double>::infinity();
   return rh.ray.tfar;
+}
+
+void RayScene::FirstHitBatch(const std::vector<Eigen::Vector3d>& origins,
+                             const std::vector<Eigen::Vector3d>& directions, double t_near,
+                             std::vector<double>& distances) const {
+  const size_t n = std::min(origins.size(), directions.size());
+  distances.assign(n, std::numeric_limits<double>::infinity());
+  if (n == 0) return;
+  thread_local std::vector<RTCRayHit> rays;
+  rays.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    RTCRayHit& rh = rays[i];
+    rh.ray.org_x = static_cast<float>(origins[i].x());
+    rh.ray.org_y = static_cast<float>(origins[i].y());
+    rh.ray.org_z = static_cast<float>(origins[i].z());
+    rh.ray.dir_x = static_cast<float>(directions[i].x());
+    rh.ray.dir_y = static_cast<float>(directions[i].y());
+    rh.ray.dir_z = static_cast<float>(directions[i].z());
+    rh.ray.tnear = static_cast<float>(t_near);
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.flags = 0;
+    rh.ray.time = 0.f;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  // Callers put the rays of one vertex (a cone around its inward normal) next
+  // to each other: coherent enough for Embree's packet traversal.
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect1M(impl_->scene, &context, rays.data(), static_cast<unsigned>(n), sizeof(RTCRayHit));
+  for (size_t i = 0; i < n; ++i) {
+    if (rays[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) distances[i] = rays[i].ray.tfar;
+  }
 }
 
 namespace {

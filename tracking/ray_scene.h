@@ -28,6 +28,11 @@ class RayScene {
   // (t_near, t_far); +infinity when nothing is hit. Both sides of a triangle hit.
   double FirstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near,
                   double t_far) const;
+  // Batched FirstHit: distances[i] for the ray origins[i] + t·directions[i]
+  // (unit), t in (t_near, +inf), through Embree's stream API (rtcIntersect1M),
+  // which beats one call per ray for the thousands of thickness rays of §2.4.1.
+  void FirstHitBatch(const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& directions,
+                     double t_near, std::vector<double>& distances) const;
   // True when the segment from `from` to `to`, shortened by `margin` at the `to`
   // end (so the faces around a target vertex do not hide it), crosses the mesh.
   bool Occluded(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double margin) const;
