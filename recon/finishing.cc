@@ -22,16 +22,6 @@ Status ColourOptions::Validate() const {
 
 namespace {
 
-// RAII for the Embree device and scene.
-struct EmbreeScene {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
-  ~EmbreeScene() {
-    if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
-  }
-};
-
 bool Sample(const cv::Mat& img, const Eigen::Vector2d& p, std::array<float, 3>& rgb) {
   const double x = p.x(), y = p.y();
   if (x < 0 || y < 0 || x > img.cols - 1 || y > img.rows - 1) return false;
@@ -74,29 +64,12 @@ Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camer
   }
   mesh.ComputeVertexNormals();
 
-  EmbreeScene es;
-  es.device = rtcNewDevice(nullptr);
-  if (!es.device) return InternalError("Embree: rtcNewDevice failed");
-  es.scene = rtcNewScene(es.device);
-  RTCGeometry geom = rtcNewGeometry(es.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                         3 * sizeof(float), mesh.num_vertices()));
-  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                            3 * sizeof(unsigned), mesh.num_faces()));
+  HC_ASSIGN_OR_RETURN(std::unique_ptr<MeshOccluder> occluder, MeshOccluder::Create(mesh));
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (size_t i = 0; i < mesh.num_vertices(); ++i) {
-    const auto& p = mesh.positions[i];
+  for (const auto& p : mesh.positions) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
-    for (int k = 0; k < 3; ++k) vb[3 * i + k] = float(p[k]);
   }
-  for (size_t f = 0; f < mesh.num_faces(); ++f) {
-    for (int k = 0; k < 3; ++k) ib[3 * f + k] = mesh.faces[f][k].value;
-  }
-  rtcCommitGeometry(geom);
-  rtcAttachGeometry(es.scene, geom);
-  rtcReleaseGeometry(geom);
-  rtcCommitScene(es.scene);
   const double offset = options.offset_ratio * (hi - lo).norm();
 
   std::vector<Eigen::Vector3d> centres;
@@ -117,25 +90,11 @@ Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camer
       const auto px = cameras[c].Project(x);
       if (!px || !cameras[c].InImage(*px)) continue;
       const Eigen::Vector3d org = x + offset * n;
-      RTCIntersectContext ctx;
-      rtcInitIntersectContext(&ctx);
-      RTCRay ray;
-      ray.org_x = float(org.x());
-      ray.org_y = float(org.y());
-      ray.org_z = float(org.z());
-      const Eigen::Vector3d d = (centres[c] - org).normalized();
-      ray.dir_x = float(d.x());
-      ray.dir_y = float(d.y());
-      ray.dir_z = float(d.z());
-      ray.tnear = 0.0f;
-      ray.tfar = float((centres[c] - org).norm());
-      ray.mask = 0xFFFFFFFFu;
-      ray.flags = 0;
-      ray.time = 0;
-      ray.id = 0;
-      rtcOccluded1(es.scene, &ctx, &ray);
+      const Eigen::Vector3d to_centre = centres[c] - org;
+      const double reach = to_centre.norm();
+      const bool blocked = occluder->Occluded(org, to_centre / reach, reach);
       ++local_rays;
-      if (ray.tfar < 0) {
+      if (blocked) {
         ++local_occ;
         continue;
       }
@@ -219,6 +178,64 @@ Result<ColourView> DecodeColourView(std::string_view jpeg, int downscale, const 
                          std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height));
   }
   return v;
+}
+
+struct MeshOccluder::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+MeshOccluder::MeshOccluder(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+MeshOccluder::~MeshOccluder() = default;
+
+Result<std::unique_ptr<MeshOccluder>> MeshOccluder::Create(const TriangleMesh& mesh) {
+  if (!mesh.IsConsistent()) return InvalidArgumentError("MeshOccluder: inconsistent mesh");
+  auto impl = std::make_unique<Impl>();
+  impl->device = rtcNewDevice(nullptr);
+  if (!impl->device) return InternalError("Embree: rtcNewDevice failed");
+  impl->scene = rtcNewScene(impl->device);
+  if (mesh.num_faces() > 0) {
+    RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), mesh.num_vertices()));
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(unsigned), mesh.num_faces()));
+    for (size_t i = 0; i < mesh.num_vertices(); ++i) {
+      for (int k = 0; k < 3; ++k) vb[3 * i + k] = float(mesh.positions[i][k]);
+    }
+    for (size_t f = 0; f < mesh.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) ib[3 * f + k] = mesh.faces[f][k].value;
+    }
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(impl->scene, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(impl->scene);
+  return std::unique_ptr<MeshOccluder>(new MeshOccluder(std::move(impl)));
+}
+
+bool MeshOccluder::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay ray;
+  ray.org_x = float(origin.x());
+  ray.org_y = float(origin.y());
+  ray.org_z = float(origin.z());
+  ray.dir_x = float(direction.x());
+  ray.dir_y = float(direction.y());
+  ray.dir_z = float(direction.z());
+  ray.tnear = 0.0f;
+  ray.tfar = float(tfar);
+  ray.mask = 0xFFFFFFFFu;
+  ray.flags = 0;
+  ray.time = 0;
+  ray.id = 0;
+  rtcOccluded1(impl_->scene, &ctx, &ray);
+  return ray.tfar < 0;
 }
 
 }  // namespace hullcast::recon

@@ -3,6 +3,7 @@
 // ray casting against the mesh itself with Embree 3.
 #pragma once
 
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -13,6 +14,26 @@
 #include "core/status.h"
 
 namespace hullcast::recon {
+
+// An Embree 3 scene of one triangle mesh for occlusion rays: visibility of
+// vertices from cameras here, hull-silhouette queries in the tests.
+// Thread-safe queries once created.
+class MeshOccluder {
+ public:
+  static Result<std::unique_ptr<MeshOccluder>> Create(const TriangleMesh& mesh);
+  ~MeshOccluder();
+  // Does origin + t·direction meet the mesh for some t in [0, tfar]? `direction`
+  // unit length; tfar may be infinity. Single precision (Embree).
+  bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tfar) const;
+
+  MeshOccluder(const MeshOccluder&) = delete;
+  MeshOccluder& operator=(const MeshOccluder&) = delete;
+
+ private:
+  struct Impl;
+  explicit MeshOccluder(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
 
 struct ColourOptions {
   // Rays start this far (× the mesh's bounding-box diagonal) off the surface

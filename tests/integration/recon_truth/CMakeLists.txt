@@ -5,6 +5,6 @@
 # resolves link targets at generate time.
 if(TARGET hullcast_simulator AND TARGET hullcast_recon)
   hullcast_add_test(NAME integration_recon_truth SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/recon_truth_test.cc
-                    LIBS hullcast_recon_test_support hullcast_recon hullcast_simulator hullcast_core embree TBB::tbb
+                    LIBS hullcast_recon_test_support hullcast_recon hullcast_simulator hullcast_core
                     LABEL integration TIMEOUT 600)
 endif()

@@ -20,7 +20,8 @@
 //    truth error of X is max_i e_i(X); every truth vertex of every frame must
 //    have error ≤ 0.5 px. Views that do not see X (behind, or outside the
 //    image) cannot bound it (EPVH pushes border edges out: the border is not an
-//    outline). Computed exactly: x_i ∈ H_i is an Embree occlusion ray from the
+//    outline). Computed exactly: x_i ∈ H_i is an Embree occlusion ray
+//    (recon/finishing.h MeshOccluder) from the
 //    camera centre through X over the whole line in front of the camera; the
 //    distance to H_i is the distance to the nearest projected rim edge of the
 //    hull (an edge whose two faces face opposite ways as seen from camera i;
@@ -52,8 +53,6 @@
 // Failing frames are listed; EPVH failures are described in
 // /work/notes/epvh_failures.md for the EPVH owner. The assertions hold the
 // target of the issue and are not relaxed to the current state.
-#include <embree3/rtcore.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -69,6 +68,7 @@
 #include "core/mesh.h"
 #include "recon/contours.h"
 #include "recon/epvh.h"
+#include "recon/finishing.h"
 #include "simulator/studio.h"
 #include "tests/unit/recon/recon_test_support.h"
 #include "tests/unit/recon/voxel_carving.h"
@@ -83,61 +83,10 @@ constexpr int kVoxels = 256;
 // jitters contour points by 1e-4 px.
 constexpr double kExactnessPx = 0.01;
 
-// RAII Embree scene of one triangle mesh.
-class MeshRays {
- public:
-  explicit MeshRays(const TriangleMesh& mesh) {
-    device_ = rtcNewDevice(nullptr);
-    scene_ = rtcNewScene(device_);
-    RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                           3 * sizeof(float), mesh.num_vertices()));
-    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                              3 * sizeof(unsigned), mesh.num_faces()));
-    for (size_t i = 0; i < mesh.num_vertices(); ++i) {
-      for (int k = 0; k < 3; ++k) vb[3 * i + k] = float(mesh.positions[i][k]);
-    }
-    for (size_t f = 0; f < mesh.num_faces(); ++f) {
-      for (int k = 0; k < 3; ++k) ib[3 * f + k] = mesh.faces[f][k].value;
-    }
-    rtcCommitGeometry(g);
-    rtcAttachGeometry(scene_, g);
-    rtcReleaseGeometry(g);
-    rtcCommitScene(scene_);
-  }
-  ~MeshRays() {
-    rtcReleaseScene(scene_);
-    rtcReleaseDevice(device_);
-  }
-  MeshRays(const MeshRays&) = delete;
-  MeshRays& operator=(const MeshRays&) = delete;
-
-  // Does the half-line from `origin` through `through` meet the mesh?
-  bool Hits(const Eigen::Vector3d& origin, const Eigen::Vector3d& through) const {
-    const Eigen::Vector3d d = (through - origin).normalized();
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRay ray;
-    ray.org_x = float(origin.x());
-    ray.org_y = float(origin.y());
-    ray.org_z = float(origin.z());
-    ray.dir_x = float(d.x());
-    ray.dir_y = float(d.y());
-    ray.dir_z = float(d.z());
-    ray.tnear = 0.0f;
-    ray.tfar = std::numeric_limits<float>::infinity();
-    ray.mask = 0xFFFFFFFFu;
-    ray.flags = 0;
-    ray.time = 0;
-    ray.id = 0;
-    rtcOccluded1(scene_, &ctx, &ray);
-    return ray.tfar < 0;
-  }
-
- private:
-  RTCDevice device_ = nullptr;
-  RTCScene scene_ = nullptr;
-};
+// Does the half-line from `origin` through `through` meet the mesh?
+bool Hits(const MeshOccluder& mesh, const Eigen::Vector3d& origin, const Eigen::Vector3d& through) {
+  return mesh.Occluded(origin, (through - origin).normalized(), std::numeric_limits<double>::infinity());
+}
 
 double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   const Eigen::Vector2d ab = b - a;
@@ -250,6 +199,10 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
     const cv::Mat raster = testing::RasterizeMesh(mesh, cams[c]);
     if (cv::countNonZero(raster) == 0 && cv::countNonZero(masks[c]) == 0) continue;
     const double iou = testing::ScoreAgainstMask(raster, masks[c]).iou;
+    if (const char* dbg = std::getenv("HULLCAST_TRUTH_DEBUG"); dbg && std::atoi(dbg) == frame) {
+      std::printf("frame %d cam%02zu: IoU %.4f, hull pixels %d, mask pixels %d\n", frame, c, iou, cv::countNonZero(raster),
+                  cv::countNonZero(masks[c]));
+    }
     ff.iou_sum += iou;
     ++ff.iou_views;
     ff.iou_min = std::min(ff.iou_min, iou);
@@ -259,7 +212,10 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
   const TriangleMesh& tm = truth->truth;
   ff.truth_vertices = tm.num_vertices();
   if (mesh.num_faces() > 0) {
-    const MeshRays rays(mesh);
+    auto occluder = MeshOccluder::Create(mesh);
+    EXPECT_TRUE(occluder.ok()) << occluder.status().ToString();
+    if (!occluder.ok()) return ff;
+    const MeshOccluder& rays = **occluder;
     std::vector<double> worst(tm.num_vertices(), 0.0), worst_input(tm.num_vertices(), 0.0);
     std::vector<double> input_worst(tm.num_vertices(), 0.0);  // max over views of the input-contour distance
     for (size_t c = 0; c < cams.size(); ++c) {
@@ -272,7 +228,7 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
         const auto x = cams[c].Project(X);
         if (!x || !cams[c].InImage(*x)) continue;
         input_worst[v] = std::max(input_worst[v], OutsideDistance(views[c].silhouette, *x));
-        if (rays.Hits(centre, X)) continue;
+        if (Hits(rays, centre, X)) continue;
         if (!rim_done) {
           rim = RimEdges(mesh, cams[c]);
           rim_done = true;
@@ -309,7 +265,7 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
         const auto x = cams[c].ProjectPinhole(X);
         std::printf("  cam%02zu depth %.3f pixel (%.1f %.1f) in image %d, ray meets hull %d, outside input contour %.3f px, "
                     "mask polygons %zu\n",
-                    c, z, x ? x->x() : NAN, x ? x->y() : NAN, x && cams[c].InImage(*x), rays.Hits(cams[c].Center(), X),
+                    c, z, x ? x->x() : NAN, x ? x->y() : NAN, x && cams[c].InImage(*x), Hits(rays, cams[c].Center(), X),
                     x ? OutsideDistance(views[c].silhouette, *x) : NAN, views[c].silhouette.size());
       }
     }
