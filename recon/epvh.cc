@@ -87,6 +87,24 @@ struct EdgeGrid {
   double x0 = 0, y0 = 0, cell = 1;
   int nx = 0, ny = 0;
   std::vector<uint32_t> start, items;
+  // Chebyshev distance (in cells, saturated) from each cell to the nearest
+  // cell holding an edge: a walk whose projection stays within that distance
+  // of its first cell crosses no contour edge of this camera and is skipped
+  // without visiting cells (most cameras see a hull point deep inside or far
+  // outside their silhouette).
+  std::vector<uint8_t> clear;
+
+  // True when segment p→q provably touches no non-empty cell.
+  bool SegmentClear(const Eigen::Vector2d& p, const Eigen::Vector2d& q) const {
+    if (nx == 0) return true;
+    const double fx0 = (p.x() - x0) / cell, fy0 = (p.y() - y0) / cell;
+    if (!(fx0 >= 0 && fy0 >= 0 && fx0 < nx && fy0 < ny)) return false;
+    const int cx = int(fx0), cy = int(fy0);
+    const double reach = std::max(std::abs(q.x() - p.x()), std::abs(q.y() - p.y())) / cell;
+    // A cell at Chebyshev distance d from the start cell is at least d - 1
+    // cells away; ForCellsAlong's slack adds at most one more cell.
+    return reach + 2 < double(clear[size_t(cy) * nx + cx]);
+  }
 
   template <typename Fn>
   void ForCellsAlong(const Eigen::Vector2d& p, const Eigen::Vector2d& q, Fn&& fn) const;
@@ -190,6 +208,38 @@ void BuildGrid(const std::vector<Face>& faces, uint32_t begin, uint32_t end, con
   g.items.resize(pairs.size());
   std::vector<uint32_t> fill(g.start.begin(), g.start.end() - 1);
   for (const auto& pr : pairs) g.items[fill[pr.first]++] = pr.second;
+  // Two-pass chamfer transform (8-neighbourhood, Chebyshev metric).
+  g.clear.assign(size_t(g.nx) * g.ny, 255);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const size_t c = size_t(y) * g.nx + x;
+      if (g.start[c] != g.start[c + 1]) {
+        g.clear[c] = 0;
+        continue;
+      }
+      int d = g.clear[c];
+      if (x > 0) d = std::min(d, g.clear[c - 1] + 1);
+      if (y > 0) {
+        d = std::min(d, g.clear[c - g.nx] + 1);
+        if (x > 0) d = std::min(d, g.clear[c - g.nx - 1] + 1);
+        if (x + 1 < g.nx) d = std::min(d, g.clear[c - g.nx + 1] + 1);
+      }
+      g.clear[c] = uint8_t(std::min(d, 255));
+    }
+  }
+  for (int y = g.ny - 1; y >= 0; --y) {
+    for (int x = g.nx - 1; x >= 0; --x) {
+      const size_t c = size_t(y) * g.nx + x;
+      int d = g.clear[c];
+      if (x + 1 < g.nx) d = std::min(d, g.clear[c + 1] + 1);
+      if (y + 1 < g.ny) {
+        d = std::min(d, g.clear[c + g.nx] + 1);
+        if (x + 1 < g.nx) d = std::min(d, g.clear[c + g.nx + 1] + 1);
+        if (x > 0) d = std::min(d, g.clear[c + g.nx - 1] + 1);
+      }
+      g.clear[c] = uint8_t(std::min(d, 255));
+    }
+  }
 }
 
 // Monotone pseudo-angle in [0, 4) (cheaper than atan2, same order).
@@ -848,7 +898,8 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
     }
     const Eigen::Vector2d p0 = h0.head<2>() / h0.z();
     const Eigen::Vector2d p1 = (h0 + t1 * hd).head<2>() / z1;
-    // Fast path: a short walk inside one empty cell crosses nothing.
+    // Fast path: the projected walk stays in empty cells, crosses nothing.
+    if (ck.grid.SegmentClear(p0, p1)) continue;
     {
       const EdgeGrid& g = ck.grid;
       const double fx0 = (p0.x() - g.x0) / g.cell, fy0 = (p0.y() - g.y0) / g.cell;

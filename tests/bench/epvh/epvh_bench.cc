@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <vector>
 
 #include "core/clock.h"
@@ -19,6 +20,14 @@ using namespace hullcast;
 using namespace hullcast::recon;
 
 namespace {
+
+// CPU time of the calling thread: on a shared, loaded machine the serial
+// run's thread-CPU time is the figure that does not depend on other load.
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 struct Best {
   double total = 1e300, prepare = 0, rays = 0, walks = 0, faces = 0, topo = 0;
@@ -45,8 +54,11 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
     opt.parallel = parallel;
     Best best;
     std::vector<double> all;
+    double best_cpu = 1e300;
     for (int r = 0; r < repeats; ++r) {
+      const double cpu0 = ThreadCpuMs();
       auto h = ComputeEpvh(views, opt);
+      best_cpu = std::min(best_cpu, ThreadCpuMs() - cpu0);
       if (!h.ok()) {
         std::printf("%s: EPVH failed: %s\n", name, h.status().ToString().c_str());
         return;
@@ -67,6 +79,7 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
         name, parallel ? "parallel" : "serial", cams.size(), s.contour_vertices, s.output_vertices,
         s.output_triangles, s.closed, s.manifold, best.total, best.prepare, best.rays, best.walks, best.faces,
         best.topo, all[all.size() / 2], repeats);
+    if (!parallel) std::printf("    serial thread-CPU best %.2f ms\n", best_cpu);
     if (!parallel) {
       // Voxel carving of the same masks over the hull's box (padded 5 %).
       Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
