@@ -58,6 +58,75 @@ PurityReport SegmentPurity(const std::vector<Segment>& segments, const std::vect
   return out;
 }
 
+void CoherenceAccumulator::AddFrame(const std::vector<int32_t>& ids, const std::vector<int32_t>& truth) {
+  std::unordered_map<int32_t, std::unordered_map<int32_t, size_t>> counts;  // id → part → vertices
+  const size_t n = std::min(ids.size(), truth.size());
+  for (size_t v = 0; v < n; ++v) {
+    if (ids[v] < 0 || truth[v] < 0) continue;
+    ++counts[ids[v]][truth[v]];
+  }
+  for (const auto& [id, parts] : counts) {
+    int32_t best = -1;
+    size_t best_n = 0, total = 0;
+    for (const auto& [part, c] : parts) {
+      total += c;
+      if (c > best_n || (c == best_n && part < best)) best = part, best_n = c;
+    }
+    per_id_[id].push_back({best, total});
+  }
+}
+
+size_t CoherenceAccumulator::appearances() const {
+  size_t n = 0;
+  for (const auto& [id, a] : per_id_) n += a.size();
+  return n;
+}
+
+void CoherenceAccumulator::Tally(double* agree, double* total, bool weighted) const {
+  *agree = 0.0;
+  *total = 0.0;
+  for (const auto& [id, apps] : per_id_) {
+    std::unordered_map<int32_t, size_t> frames;
+    for (const Appearance& a : apps) ++frames[a.part];
+    int32_t mode = -1;
+    size_t mode_n = 0;
+    for (const auto& [part, c] : frames) {
+      if (c > mode_n || (c == mode_n && part < mode)) mode = part, mode_n = c;
+    }
+    for (const Appearance& a : apps) {
+      const double w = weighted ? static_cast<double>(a.vertices) : 1.0;
+      *total += w;
+      if (a.part == mode) *agree += w;
+    }
+  }
+}
+
+std::string CoherenceAccumulator::Report() const {
+  std::map<int32_t, std::map<int32_t, size_t>> sorted;
+  for (const auto& [id, apps] : per_id_) {
+    for (const Appearance& a : apps) ++sorted[id][a.part];
+  }
+  std::string out;
+  for (const auto& [id, parts] : sorted) {
+    out += "  id " + std::to_string(id) + ":";
+    for (const auto& [part, n] : parts) out += " part " + std::to_string(part) + " x" + std::to_string(n);
+    out += "\n";
+  }
+  return out;
+}
+
+double CoherenceAccumulator::coherence() const {
+  double agree = 0.0, total = 0.0;
+  Tally(&agree, &total, false);
+  return total > 0.0 ? agree / total : 1.0;
+}
+
+double CoherenceAccumulator::vertex_weighted() const {
+  double agree = 0.0, total = 0.0;
+  Tally(&agree, &total, true);
+  return total > 0.0 ? agree / total : 1.0;
+}
+
 std::vector<int32_t> TransferLabels(const std::vector<Eigen::Vector3d>& from, const std::vector<int32_t>& from_labels,
                                     const std::vector<Eigen::Vector3d>& to) {
   std::vector<int32_t> out(to.size(), -1);

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -26,6 +28,32 @@ struct PurityReport {
 };
 // Purity of (possibly overlapping) segments; truth labels < 0 are ignored.
 PurityReport SegmentPurity(const std::vector<Segment>& segments, const std::vector<int32_t>& truth);
+
+// Temporal coherence of segment ids (issue 7): a segment id "maps to" the
+// true part most of its vertices have in a frame; its coherence is the share
+// of the frames it appears in where it maps to its most frequent part. The
+// overall figure counts every (segment, frame) appearance once (the share of
+// all appearances that agree with their segment's part); `vertex_weighted`
+// weights each appearance by the segment's vertex count in that frame.
+class CoherenceAccumulator {
+ public:
+  // One frame: per vertex segment id (< 0 = none) and true label (< 0 = none).
+  void AddFrame(const std::vector<int32_t>& ids, const std::vector<int32_t>& truth);
+  double coherence() const;
+  double vertex_weighted() const;
+  size_t segments() const { return per_id_.size(); }
+  size_t appearances() const;
+  // One line per segment id: its frames and, per true part, in how many it mapped there.
+  std::string Report() const;
+
+ private:
+  struct Appearance {
+    int32_t part;
+    size_t vertices;
+  };
+  std::unordered_map<int32_t, std::vector<Appearance>> per_id_;
+  void Tally(double* agree, double* total, bool weighted) const;
+};
 
 // Label of the nearest `from` position for every `to` position.
 std::vector<int32_t> TransferLabels(const std::vector<Eigen::Vector3d>& from, const std::vector<int32_t>& from_labels,

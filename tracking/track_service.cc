@@ -27,7 +27,10 @@ Result<TrackServiceOptions> TrackServiceOptions::FromConfig(const StudioConfig& 
     HC_RETURN_IF_ERROR(ReadOptional(s, "epsilon", where, &o.tracker.epsilon));
     HC_RETURN_IF_ERROR(ReadOptional(s, "target_vertices", where, &target_vertices));
     HC_RETURN_IF_ERROR(ReadOptional(s, "max_points_per_segment", where, &o.tracker.max_points_per_segment));
-    HC_RETURN_IF_ERROR(ReadOptional(s, "resegment_uncovered_share", where, &o.tracker.resegment_uncovered_share));
+    HC_RETURN_IF_ERROR(ReadOptional(s, "icp_points_per_segment", where, &o.tracker.icp_points_per_segment));
+    HC_RETURN_IF_ERROR(ReadOptional(s, "window_frames", where, &o.tracker.window_frames));
+    HC_RETURN_IF_ERROR(ReadOptional(s, "region_min_vertices", where, &o.tracker.region_min_vertices));
+    HC_RETURN_IF_ERROR(ReadOptional(s, "points_per_segment", where, &o.points_per_segment));
     HC_RETURN_IF_ERROR(ReadOptional(s, "retire_reliability", where, &o.tracker.retire_reliability));
     HC_RETURN_IF_ERROR(ReadOptional(s, "retire_after_frames", where, &o.tracker.retire_after_frames));
     HC_RETURN_IF_ERROR(ReadOptional(s, "icp_iterations", where, &icp_iterations));
@@ -38,12 +41,14 @@ Result<TrackServiceOptions> TrackServiceOptions::FromConfig(const StudioConfig& 
   return o;
 }
 
-v1::TrackFrame ToTrackFrame(const v1::MeshFrame& mesh, const TrackerFrame& tracked, bool vertex_segments) {
+v1::TrackFrame ToTrackFrame(const v1::MeshFrame& mesh, const TrackerFrame& tracked, const TrackServiceOptions& options,
+                            const Tracker* tracker) {
   v1::TrackFrame out;
   out.set_schema_version(proto::kSchemaVersion);
   out.set_frame_id(mesh.frame_id());
   *out.mutable_mesh_times() = mesh.times();
-  out.set_vertex_count(static_cast<uint32_t>(tracked.primary.size()));
+  const uint32_t nv = static_cast<uint32_t>(tracked.primary.size());
+  out.set_vertex_count(nv);
   for (const TrackedSegment& s : tracked.segments) {
     v1::Segment* seg = out.add_segments();
     seg->set_id(s.id);
@@ -53,10 +58,52 @@ v1::TrackFrame ToTrackFrame(const v1::MeshFrame& mesh, const TrackerFrame& track
     seg->set_seed_frame_id(std::min<uint64_t>(s.seed_frame_id.value, mesh.frame_id()));
     seg->set_vertex_count(static_cast<uint32_t>(s.vertex_count));
   }
-  if (vertex_segments) {
+  if (options.vertex_segments) {
     auto* vs = out.mutable_vertex_segments();
     vs->Reserve(static_cast<int>(tracked.primary.size()));
     for (const int32_t p : tracked.primary) vs->Add(p == kNoTrackedSegment ? proto::kNoSegment : static_cast<uint32_t>(p));
+  }
+  if (options.overlaps) {
+    v1::Memberships* m = out.mutable_overlaps();
+    const int n = static_cast<int>(tracked.overlap_vertices.size());
+    m->mutable_vertex_ids()->Reserve(n);
+    m->mutable_segment_ids()->Reserve(n);
+    m->mutable_weights()->Reserve(n);
+    for (int i = 0; i < n; ++i) {
+      m->add_vertex_ids(tracked.overlap_vertices[i]);
+      m->add_segment_ids(tracked.overlap_segments[i]);
+      m->add_weights(std::clamp(tracked.overlap_weights[i], 0.0f, 1.0f));
+    }
+  }
+  if (options.points_per_segment > 0) {
+    // A few of each segment's points, spread over its point set: enough for a
+    // client to draw the segment's motion without the whole set.
+    v1::TrackPoints* pts = out.mutable_points();
+    for (const TrackedSegment& s : tracked.segments) {
+      const size_t n = s.point_positions.size();
+      const size_t k = std::min(n, options.points_per_segment);
+      for (size_t i = 0; i < k; ++i) {
+        const size_t j = i * n / k;
+        pts->add_track_ids(TrackId(s.id, s.point_ids[j]));
+        const uint32_t v = s.point_vertices[j];
+        pts->add_vertex_ids(v < nv ? v : proto::kNoVertex);
+        for (int c = 0; c < 3; ++c) pts->add_positions(static_cast<float>(s.point_positions[j][c]));
+      }
+    }
+  }
+  if (options.trajectories && tracker != nullptr) {
+    for (const TrackedSegment& s : tracked.segments) {
+      const auto history = tracker->History(s.id);
+      if (history.empty()) continue;
+      const Eigen::Vector3d c = tracker->SeedCentroid(s.id);
+      v1::Trajectory* t = out.add_trajectories();
+      t->set_track_id(TrackId(s.id, kCentroidPoint));
+      t->set_start_frame_id(std::min<uint64_t>(history.front().first.value, mesh.frame_id()));
+      for (const auto& [frame, pose] : history) {
+        const Eigen::Vector3d p = pose * c;
+        for (int k = 0; k < 3; ++k) t->add_positions(static_cast<float>(p[k]));
+      }
+    }
   }
   out.set_tracked_wall_ns(WallNanos());
   return out;
@@ -64,7 +111,10 @@ v1::TrackFrame ToTrackFrame(const v1::MeshFrame& mesh, const TrackerFrame& track
 
 Result<std::unique_ptr<TrackService>> TrackService::Create(const TrackServiceOptions& options) {
   HC_RETURN_IF_ERROR(options.Validate());
-  HC_ASSIGN_OR_RETURN(Tracker tracker, Tracker::Create(options.tracker));
+  TrackerOptions tracker_options = options.tracker;
+  // TrackFrame.points are taken from the segments' reported points.
+  if (options.points_per_segment > 0) tracker_options.report_points = true;
+  HC_ASSIGN_OR_RETURN(Tracker tracker, Tracker::Create(tracker_options));
   HC_ASSIGN_OR_RETURN(auto mesh_ep, transport::Endpoint::Parse(options.mesh_endpoint, transport::Attach::kConnect));
   HC_ASSIGN_OR_RETURN(auto track_ep, transport::Endpoint::Parse(options.track_endpoint, transport::Attach::kBind));
   transport::SocketOptions sub_options;
@@ -115,7 +165,7 @@ Result<bool> TrackService::Step(const Deadline& deadline) {
   }
   Log("tracking")->debug("track: {}", tracked.summary.ToString());
 
-  const v1::TrackFrame out = ToTrackFrame(*frame, tracked, options_.vertex_segments);
+  const v1::TrackFrame out = ToTrackFrame(*frame, tracked, options_, &tracker_);
   if (Status s = transport::Send(pub_, options_.track_topic, out); !s.ok()) {
     ++counters_.publish_errors;
     Log("tracking")->warn("track: publish failed: {}", s.ToString());

@@ -33,12 +33,20 @@ struct TrackServiceOptions {
   TrackerOptions tracker;
   // How long one Step waits for a mesh before returning (bounds the stop latency).
   std::chrono::milliseconds poll{100};
-  // Send the per-vertex primary segment ids (TrackFrame.vertex_segments).
+  // Send the per-vertex primary segment ids (TrackFrame.vertex_segments) and
+  // the other memberships within ε (TrackFrame.overlaps).
   bool vertex_segments = true;
+  bool overlaps = true;
+  // Tracked points per segment sent as TrackFrame.points (evenly chosen from
+  // the segment's point set; 0 = none) and, for each live segment, the
+  // trajectory of its centroid over the tracker's window (TrackFrame.trajectories).
+  size_t points_per_segment = 8;
+  bool trajectories = true;
   Status Validate() const;
   // Endpoints from config.endpoints; tracker knobs from the `tracking:`
   // section: epsilon, target_vertices, max_points_per_segment,
-  // resegment_uncovered_share, retire_reliability, retire_after_frames, icp_iterations.
+  // icp_points_per_segment, window_frames, region_min_vertices,
+  // retire_reliability, retire_after_frames, icp_iterations, points_per_segment.
   static Result<TrackServiceOptions> FromConfig(const StudioConfig& config);
 };
 
@@ -52,8 +60,18 @@ struct TrackServiceCounters {
   double last_ms = 0.0;         // tracking time of the last frame
 };
 
-// TrackFrame for a tracked mesh: frame id and stage times of the MeshFrame.
-v1::TrackFrame ToTrackFrame(const v1::MeshFrame& mesh, const TrackerFrame& tracked, bool vertex_segments);
+// Track ids of TrackFrame.points / trajectories: segment id in the high 32
+// bits, the point's stable id within the segment in the low ones; a
+// segment's centroid track uses kCentroidPoint.
+inline constexpr uint32_t kCentroidPoint = 0xFFFFFFFFu;
+inline uint64_t TrackId(uint32_t segment, uint32_t point) { return (uint64_t{segment} << 32) | point; }
+
+// TrackFrame for a tracked mesh: frame id and stage times of the MeshFrame,
+// segments, primary ids and overlaps (as the options say), tracked points
+// (needs TrackerOptions::report_points) and, with `tracker`, the centroid
+// trajectories over its window.
+v1::TrackFrame ToTrackFrame(const v1::MeshFrame& mesh, const TrackerFrame& tracked, const TrackServiceOptions& options,
+                            const Tracker* tracker = nullptr);
 
 class TrackService {
  public:

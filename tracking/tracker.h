@@ -1,19 +1,41 @@
-// Online coherent segments (thesis §3): segments found once by the static
-// convex segmentation (§2.4–2.5, tracking/convex_segmentation.h) are followed
-// from frame to frame by rigid ICP per segment (§3.3.1, tracking/segment_icp.h)
-// instead of being re-segmented, so their ids stay stable. A segment's points
-// farther than ε from the new mesh are lost in that frame (§3.3.2, eq. 3.2);
-// its reliability is the share not lost. Each vertex of the new mesh takes
-// the id of the nearest tracked (not lost) point within ε (the ε-cover, §3.4);
-// when too much of the mesh is uncovered (a new actor, a released prop), the
-// mesh is segmented again and the segments that lie mostly on uncovered
-// vertices are added with new ids. Segments that stay unreliable for several
-// frames are retired.
+// Online coherent segments: the ε-cover of a mesh sequence maintained over a
+// sliding window of recent frames (thesis §3.2–3.4, issue 7).
+//
+// The thesis builds the cover offline: segment a few frames (§2), track every
+// segment through the whole sequence by ICP (§3.3.1), prune points that are
+// lost often and discard segments that lose a large share (§3.3.2), then take
+// segments smallest first, skipping repetitions, until every vertex of every
+// frame is within ε of one (§3.4, equation 3.1). Live, the sequence is not
+// known in advance, so the same steps run incrementally:
+//  1. every live segment is registered to the new frame by ICP from a
+//     constant-velocity prediction, rejecting pairs with discrepant normals,
+//     shape diameter or eccentricity (tracking/segment_icp.h,
+//     tracking/frame_features.h); its points farther than ε from the mesh are
+//     lost in this frame (eq. 3.2) and its reliability is the share not lost;
+//     points lost in most frames of the window are pruned;
+//  2. segments unreliable for `retire_after_frames` frames (the part is gone)
+//     or repetitions of a smaller segment throughout the window (the greedy
+//     cover of §3.4.1 over the window) are retired;
+//  3. each vertex takes the nearest segment within ε (its primary one) and
+//     every other segment within ε (overlaps);
+//  4. vertices not within ε of any segment: a connected uncovered region of
+//     `region_min_vertices` or more (a new actor, a released prop, a part the
+//     tracking lost) triggers the static segmentation (§2) of the frame, whose
+//     segments over the region are added greedily, smallest first, skipping
+//     repetitions of accepted segments (§3.4.1) until the region is covered
+//     (§3.4.2); the few vertices left join the nearest segment within
+//     `adopt_epsilons` × ε (the segment's point set grows, in seed
+//     coordinates) or, farther away, form a small patch segment of their own.
+//     So every vertex of every (non-degenerate) frame is within ε of a live
+//     segment: equation 3.1 holds frame by frame.
+// Segment ids are never reused; a segment keeps its id while it lives.
 //
 // Pure computation: no sockets (tracking/track_service.h is the socket edge).
 #pragma once
 
 #include <cstdint>
+#include <deque>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -24,30 +46,63 @@
 #include "core/rigid3.h"
 #include "core/status.h"
 #include "tracking/convex_segmentation.h"
+#include "tracking/frame_features.h"
 #include "tracking/segment_icp.h"
 
 namespace hullcast::tracking {
 
 inline constexpr int32_t kNoTrackedSegment = -1;
 
+// ICP defaults for frame-to-frame registration: from a constant-velocity
+// prediction a segment converges in a few iterations; the cap bounds the
+// cost per frame (issue 7: 10 ms for the whole update).
+IcpOptions DefaultTrackerIcp();
+
 struct TrackerOptions {
-  SegmentationOptions segmentation;  // static segmentation of first / uncovered frames
-  IcpOptions icp;                    // its max_pair_distance 0 = max_pair_epsilons × ε
+  SegmentationOptions segmentation;  // static segmentation of uncovered regions
+  IcpOptions icp = DefaultTrackerIcp();  // its max_pair_distance 0 = max_pair_epsilons × ε
+  FrameFeatureOptions features;      // shape diameter / eccentricity for pair rejection
   // ε (metres) for lost points and the cover. 0 = the ε of the first
   // segmentation (3 × its average edge length, §2.5.1), kept for the sequence.
   double epsilon = 0.0;
   // ICP pairs farther apart than this many ε are rejected (when icp.max_pair_distance is 0).
-  double max_pair_epsilons = 3.0;
-  // Seed points kept per segment (evenly subsampled): bounds the ICP cost per frame.
-  size_t max_points_per_segment = 400;
-  // Re-segment when more than this share of the mesh's vertices is uncovered.
-  double resegment_uncovered_share = 0.15;
-  // A new segment is added only when at least this share of its vertices is uncovered.
-  double new_segment_uncovered_share = 0.5;
+  double max_pair_epsilons = 2.0;
+  // Points kept per segment (evenly subsampled at birth): its spatial extent
+  // for the cover. 150 points over a limb of a 5k-vertex hull are about two
+  // edge lengths apart, well inside ε (three edge lengths of the simplified mesh).
+  size_t max_points_per_segment = 150;
+  // Of those, points used by ICP (evenly subsampled): bounds the cost per frame.
+  size_t icp_points_per_segment = 60;
+  // Frames of the sliding window: point pruning, repetition and segment size look this far back.
+  int window_frames = 10;
+  // A point lost in at least this share of the window's frames is pruned (§3.3.2).
+  double prune_lost_share = 0.6;
+  // A connected uncovered region of this many vertices triggers segmentation.
+  size_t region_min_vertices = 25;
+  // A segmentation candidate with at least this share of its vertices within ε
+  // of one accepted segment repeats it and is skipped (§3.4.1).
+  double candidate_repeat_overlap = 0.5;
+  // A live segment with at least this share of its members within ε of one
+  // smaller live segment in every frame of the window is a repetition: retired.
+  double repeat_overlap = 0.9;
+  // Uncovered vertices this close (in ε) to a segment's points join it.
+  double adopt_epsilons = 2.5;
   // A segment whose reliability stays below `retire_reliability` for
   // `retire_after_frames` consecutive frames is retired (the part is gone).
   double retire_reliability = 0.3;
   int retire_after_frames = 5;
+  // Every `refresh_frames` frames (0 = never) the frame is segmented (§2) and
+  // each static segment is matched one to one with the live segment whose
+  // primary region it shares most (shared / union ≥ refresh_match_overlap);
+  // a matched segment takes the static segment's vertices as its point set
+  // (same id, seed frame and pose). A live segment unmatched at
+  // `refresh_retire_after` refreshes in a row is retired; unmatched static
+  // segments no live segment mostly covers are added.
+  int refresh_frames = 10;
+  double refresh_match_overlap = 0.3;
+  int refresh_retire_after = 2;
+  // Report each segment's points in frame coordinates (TrackedSegment::points).
+  bool report_points = false;
   // Meshes with fewer vertices / faces are degenerate: a warning, no update.
   size_t min_vertices = 20;
   size_t min_faces = 12;
@@ -57,24 +112,44 @@ struct TrackerOptions {
 // One live segment as reported for a frame.
 struct TrackedSegment {
   uint32_t id = 0;
-  double reliability = 1.0;          // share of its seed points not lost in this frame
+  double reliability = 1.0;          // share of its points not lost in this frame
   Rigid3d frame_from_seed;           // this frame's pose of the seed frame's points
   FrameId seed_frame_id{0};
+  SegmentKind kind = SegmentKind::kConvexVolume;  // kComponent for a patch of uncovered vertices
   size_t vertex_count = 0;           // vertices of this frame whose primary segment it is
+  size_t member_count = 0;           // vertices of this frame within ε of it (primary or overlap)
+  size_t window_size = 0;            // member_count summed over the window (§3.3.2 "size")
+  size_t points = 0;                 // points in its set (seed coordinates)
   bool born_this_frame = false;
   double icp_rms = 0.0;
   bool icp_ok = true;
+  // Present when TrackerOptions::report_points: its points in this frame, their
+  // stable point ids within the segment, and the nearest mesh vertex of each
+  // (UINT32_MAX when lost: farther than ε).
+  std::vector<Eigen::Vector3d> point_positions;
+  std::vector<uint32_t> point_ids;
+  std::vector<uint32_t> point_vertices;
 };
 
 struct TrackerSummary {
   FrameId frame_id{0};
   size_t vertices = 0, faces = 0;
-  size_t live_segments = 0, new_segments = 0, retired_segments = 0;
-  size_t uncovered_vertices = 0;   // after adding new segments
+  size_t live_segments = 0, new_segments = 0, retired_segments = 0, repetitions_retired = 0;
+  size_t patch_segments = 0;       // of new_segments: patches of uncovered vertices
+  size_t uncovered_before = 0;     // vertices not within ε of a live segment after ICP
+  size_t uncovered_vertices = 0;   // after new segments and adoption (0 unless degenerate)
+  size_t adopted_vertices = 0;     // joined the nearest segment
+  size_t pruned_points = 0;
+  size_t refreshed_segments = 0;   // point sets renewed from this frame's segmentation
+  size_t drift_retired = 0;        // of retired_segments: unmatched at refreshes
+  size_t overlaps = 0;             // (vertex, segment) memberships beyond the primary one
+  size_t icp_failures = 0;
+  size_t feature_rejected_pairs = 0;
+  size_t diameter_rays = 0;
   bool resegmented = false;
   bool degenerate = false;         // the mesh was skipped (see warnings)
   double epsilon = 0.0;
-  double ms_icp = 0.0, ms_cover = 0.0, ms_segment = 0.0, ms_total = 0.0;
+  double ms_features = 0.0, ms_icp = 0.0, ms_cover = 0.0, ms_segment = 0.0, ms_total = 0.0;
   std::vector<std::string> warnings;
   std::string ToString() const;
 };
@@ -82,6 +157,10 @@ struct TrackerSummary {
 struct TrackerFrame {
   std::vector<TrackedSegment> segments;  // live segments, by id
   std::vector<int32_t> primary;          // per mesh vertex: segment id, or kNoTrackedSegment
+  // Memberships beyond the primary one (parallel arrays): vertex, segment id,
+  // weight 1 − distance / ε.
+  std::vector<uint32_t> overlap_vertices, overlap_segments;
+  std::vector<float> overlap_weights;
   TrackerSummary summary;
 };
 
@@ -89,6 +168,9 @@ class Tracker {
  public:
   // Options must be valid (Create checks them).
   static Result<Tracker> Create(const TrackerOptions& options);
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+  Tracker& operator=(Tracker&&) noexcept;
 
   // Tracks one mesh. Never fails on bad geometry: a degenerate mesh gives a
   // warning in the summary and the live segments are carried unchanged.
@@ -97,27 +179,30 @@ class Tracker {
   size_t live_segments() const { return segments_.size(); }
   double epsilon() const { return epsilon_; }
   const TrackerOptions& options() const { return options_; }
+  // Pose history of a live segment over the window, oldest first (frame, frame_from_seed).
+  std::vector<std::pair<FrameId, Rigid3d>> History(uint32_t id) const;
+  // Centroid of a live segment's points in seed coordinates (zero when unknown).
+  Eigen::Vector3d SeedCentroid(uint32_t id) const;
+
+  struct LiveSegment;  // defined in tracker.cc
 
  private:
-  explicit Tracker(const TrackerOptions& options) : options_(options) {}
+  explicit Tracker(const TrackerOptions& options);
 
-  struct LiveSegment {
-    uint32_t id = 0;
-    FrameId seed_frame_id{0};
-    std::vector<Eigen::Vector3d> seed_points, seed_normals;
-    Rigid3d frame_from_seed;
-    Rigid3d last_motion;  // previous frame → this frame, for a constant-velocity prediction
-    double reliability = 1.0;
-    int unreliable_frames = 0;
-    double icp_rms = 0.0;
-    bool icp_ok = true;
-    bool born_this_frame = false;
-  };
+  struct Cover;
+  void ComputeCover(const FrameGeometry& frame, Cover* cover) const;
+  void Refresh(const FrameGeometry& frame, const SegmentationResult& segmentation, FrameId frame_id, Cover* cover,
+               TrackerSummary* summary);
+  // `static_primary` (per vertex) and `label`: the vertices whose primary
+  // static segment is `label` are the segment's core (null: all are).
+  void AddSegment(const FrameGeometry& frame, const std::vector<uint32_t>& vertices, SegmentKind kind,
+                  FrameId frame_id, const std::vector<int32_t>* static_primary, int32_t label);
 
   TrackerOptions options_;
-  std::vector<LiveSegment> segments_;
+  std::vector<std::unique_ptr<LiveSegment>> segments_;
   uint32_t next_id_ = 0;
   double epsilon_ = 0.0;
+  int frames_since_segmentation_ = 0;
 };
 
 }  // namespace hullcast::tracking

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 
 #include "tests/unit/tracking/test_shapes.h"
+#include "tracking/frame_features.h"
 
 namespace hullcast::tracking {
 namespace {
@@ -58,6 +59,54 @@ TEST(SegmentIcp, RecoversASmallRigidMotionAndFindsLostPoints) {
   EXPECT_LT(got, source.points.size() / 2);
 }
 
+// Pair rejection by shape diameter and eccentricity (§3.3.1): with source
+// features that contradict the target's everywhere, every pair is rejected and
+// the registration fails; with agreeing features it succeeds as before.
+TEST(SegmentIcp, RejectsPairsWithDiscrepantFeatures) {
+  TriangleMesh limb = testing::MeshCapsuleUnion(testing::LShape(), 0.03);
+  limb.ComputeVertexNormals();
+  const auto frame = FrameGeometry::Build(limb, FrameFeatureOptions{});
+  const Cloud source = Transformed(limb, Rigid3d{});
+  std::vector<float> diameter(source.points.size()), eccentricity(source.points.size());
+  for (size_t i = 0; i < diameter.size(); ++i) {
+    diameter[i] = frame->Diameter(static_cast<uint32_t>(i));
+    eccentricity[i] = frame->Eccentricity(static_cast<uint32_t>(i));
+  }
+  size_t known = 0;
+  for (const float d : diameter) known += d > 0.0f ? 1 : 0;
+  EXPECT_GT(known, diameter.size() * 9 / 10);  // a closed mesh: the inward rays hit
+  Rigid3d small;
+  small.translation = Eigen::Vector3d(0.01, 0.0, 0.0);
+  IcpFeatures agree{&diameter, &eccentricity, frame.get()};
+  auto ok = AlignSegment(source.points, source.normals, frame->positions(), frame->normals(), frame->index(), small,
+                         IcpOptions{}, &agree);
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_LT(ok->target_from_source.translation.norm(), 1e-3);
+
+  std::vector<float> thick(diameter.size());
+  for (size_t i = 0; i < thick.size(); ++i) thick[i] = 5.0f * diameter[i];  // five times thicker than anything here
+  IcpFeatures contradict{&thick, nullptr, frame.get()};
+  auto bad = AlignSegment(source.points, source.normals, frame->positions(), frame->normals(), frame->index(), small,
+                          IcpOptions{}, &contradict);
+  EXPECT_FALSE(bad.ok());
+  std::vector<float> far_ecc(eccentricity.size());
+  for (size_t i = 0; i < far_ecc.size(); ++i) far_ecc[i] = eccentricity[i] > 0.5f ? 0.0f : 1.0f;
+  IcpFeatures contradict_ecc{nullptr, &far_ecc, frame.get()};
+  EXPECT_FALSE(AlignSegment(source.points, source.normals, frame->positions(), frame->normals(), frame->index(), small,
+                            IcpOptions{}, &contradict_ecc)
+                   .ok());
+}
+
+TEST(SegmentIcp, OrthonormalizedRepairsADriftedRotation) {
+  Rigid3d t;
+  t.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  t.rotation(0, 1) += 0.05;  // no longer a rotation
+  const Rigid3d r = Orthonormalized(t);
+  EXPECT_LT((r.rotation.transpose() * r.rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(r.rotation.determinant(), 1.0, 1e-12);
+  EXPECT_LT((r.rotation - t.rotation).norm(), 0.06);
+}
+
 TEST(SegmentIcp, RejectsBadInput) {
   const std::vector<Eigen::Vector3d> pts = {{0, 0, 0}, {1, 0, 0}};
   const PointIndex index(pts);
@@ -65,6 +114,9 @@ TEST(SegmentIcp, RejectsBadInput) {
   EXPECT_FALSE(AlignSegment(pts, pts, pts, pts, index, Rigid3d{}, IcpOptions{}).ok());  // too few pairs
   IcpOptions bad;
   bad.max_iterations = 0;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = {};
+  bad.max_diameter_ratio = 0.5;
   EXPECT_FALSE(bad.Validate().ok());
 }
 

@@ -43,5 +43,20 @@ TEST(TransferLabels, NearestTruthVertex) {
   EXPECT_THAT(TransferLabels({}, {}, {{0, 0, 0}}), ::testing::ElementsAre(-1));
 }
 
+TEST(Coherence, CountsFramesWhereAnIdMapsToItsUsualPart) {
+  CoherenceAccumulator c;
+  // Id 7 covers part 1 in three frames and part 2 in one; id 8 always part 3.
+  c.AddFrame({7, 7, 8}, {1, 1, 3});
+  c.AddFrame({7, 7, 8}, {1, 2, 3});  // tie 1/2: the lower part (1) is the majority
+  c.AddFrame({7, 7, 8}, {2, 2, 3});
+  c.AddFrame({7, 7, 8, -1}, {1, 1, 3, 1});
+  EXPECT_EQ(c.segments(), 2u);
+  EXPECT_EQ(c.appearances(), 8u);
+  EXPECT_DOUBLE_EQ(c.coherence(), 7.0 / 8.0);
+  // Weighted by vertices: id 7 has 2 vertices per frame, id 8 one.
+  EXPECT_DOUBLE_EQ(c.vertex_weighted(), (6.0 + 4.0) / 12.0);
+  EXPECT_NE(c.Report().find("id 7: part 1 x3 part 2 x1"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace hullcast::tracking

@@ -92,6 +92,17 @@ TEST(TrackService, PublishesOneTrackFramePerMeshFrame) {
     }
     EXPECT_GE(ids.size(), 2u);
     EXPECT_GT(assigned, t->vertex_count() * 9 / 10);
+    // A few tracked points per segment (track id = segment id << 32 | point
+    // id) and each segment's centroid trajectory over the window (the
+    // overlaps are checked by Validate; the two capsules are apart, so none).
+    EXPECT_GT(t->points().track_ids_size(), 0);
+    for (const uint64_t id : t->points().track_ids()) EXPECT_TRUE(ids.count(static_cast<uint32_t>(id >> 32)));
+    EXPECT_EQ(t->trajectories_size(), t->segments_size());
+    for (const auto& tr : t->trajectories()) {
+      EXPECT_EQ(static_cast<uint32_t>(tr.track_id() & 0xFFFFFFFFu), kCentroidPoint);
+      EXPECT_EQ(tr.positions_size(), 3 * static_cast<int>(std::min<uint64_t>(k + 1, 10)));
+      EXPECT_EQ(tr.start_frame_id() + tr.positions_size() / 3 - 1, k);
+    }
     if (k == 1) first_ids = ids;
     EXPECT_EQ(ids, first_ids) << "frame " << k;
   }

@@ -8,6 +8,10 @@
 #include <set>
 
 #include "tests/unit/tracking/test_shapes.h"
+#include "tracking/point_index.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
 
 namespace hullcast::tracking {
 namespace {
@@ -220,6 +224,8 @@ TEST(Tracker, StickFigureTranslatingKeepsItsSegments) {
     TrackerFrame f = tracker->Track(mesh, FrameId(k));
     std::printf("frame %d: %s\n", k, f.summary.ToString().c_str());
     EXPECT_EQ(f.summary.new_segments, 0u);
+    // Limbs meet the torso: vertices there are within ε of both.
+    EXPECT_GT(f.overlap_vertices.size(), 0u);
     std::set<uint32_t> now;
     for (const auto& s : f.segments) {
       now.insert(s.id);
@@ -229,13 +235,82 @@ TEST(Tracker, StickFigureTranslatingKeepsItsSegments) {
   }
 }
 
+// Equation 3.1 frame by frame: every vertex within ε of a live segment's
+// points, while one capsule turns and slides and a third one appears; the
+// overlaps are the other segments within ε (none here: the capsules are
+// apart; see the stick figure for overlapping segments).
+TEST(Tracker, EveryVertexOfEveryFrameIsWithinEpsilonOfASegment) {
+  TrackerOptions o = TestOptions();
+  o.report_points = true;
+  o.refresh_frames = 3;  // exercise the refresh from the frame's segmentation too
+  auto tracker = Tracker::Create(o);
+  ASSERT_TRUE(tracker.ok());
+  size_t refreshed = 0;
+  for (int k = 0; k < 8; ++k) {
+    std::vector<Capsule> parts = TwoCapsules();
+    parts[1].a.z() += 0.02 * k;
+    parts[1].b = parts[1].a + Eigen::AngleAxisd(0.05 * k, Eigen::Vector3d::UnitZ()) * Eigen::Vector3d(0.5, 0, 0);
+    if (k >= 4) parts.push_back({Eigen::Vector3d(0, -0.6, 0), Eigen::Vector3d(0, -0.6, 0.4), 0.08, 2});
+    const TriangleMesh mesh = testing::MeshCapsuleUnion(parts, 0.03);
+    const TrackerFrame f = tracker->Track(mesh, FrameId(k));
+    SCOPED_TRACE(f.summary.ToString());
+    refreshed += f.summary.refreshed_segments;
+    std::vector<Eigen::Vector3d> pts;
+    std::set<uint32_t> ids;
+    for (const auto& s : f.segments) {
+      ids.insert(s.id);
+      ASSERT_EQ(s.point_positions.size(), s.points);
+      ASSERT_EQ(s.point_ids.size(), s.points);
+      pts.insert(pts.end(), s.point_positions.begin(), s.point_positions.end());
+    }
+    const PointIndex index(pts);
+    const double eps = tracker->epsilon();
+    for (size_t v = 0; v < mesh.num_vertices(); ++v) {
+      double d_sq = 0.0;
+      index.Nearest(mesh.positions[v], &d_sq);
+      ASSERT_LE(std::sqrt(d_sq), eps) << "frame " << k << " vertex " << v;
+      ASSERT_NE(f.primary[v], kNoTrackedSegment);
+      ASSERT_TRUE(ids.count(static_cast<uint32_t>(f.primary[v])));
+    }
+    EXPECT_EQ(f.summary.uncovered_vertices, 0u);
+    ASSERT_EQ(f.overlap_vertices.size(), f.overlap_segments.size());
+    ASSERT_EQ(f.overlap_vertices.size(), f.overlap_weights.size());
+    for (size_t i = 0; i < f.overlap_vertices.size(); ++i) {
+      EXPECT_NE(f.primary[f.overlap_vertices[i]], static_cast<int32_t>(f.overlap_segments[i]));
+      EXPECT_TRUE(ids.count(f.overlap_segments[i]));
+      EXPECT_GE(f.overlap_weights[i], 0.0f);
+      EXPECT_LE(f.overlap_weights[i], 1.0f);
+    }
+    if (k == 4) {
+      // The newcomer: far from every segment, so it was segmented and added.
+      EXPECT_TRUE(f.summary.resegmented);
+      EXPECT_GE(f.summary.new_segments, 1u);
+      EXPECT_NE(MajorityId(mesh, f.primary, 2, nullptr), MajorityId(mesh, f.primary, 0, nullptr));
+    }
+  }
+  EXPECT_GT(refreshed, 0u);
+  // The history over the window, oldest first, ends at the last frame.
+  const auto h = tracker->History(0);
+  ASSERT_FALSE(h.empty());
+  EXPECT_EQ(h.back().first, FrameId(7));
+}
+
 TEST(Tracker, OptionsValidate) {
   EXPECT_TRUE(TrackerOptions{}.Validate().ok());
   TrackerOptions o;
   o.epsilon = -1;
   EXPECT_FALSE(o.Validate().ok());
   o = {};
-  o.resegment_uncovered_share = 1.5;
+  o.repeat_overlap = 1.5;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.window_frames = 33;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.icp_points_per_segment = 2;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.refresh_frames = -1;
   EXPECT_FALSE(o.Validate().ok());
   o = {};
   o.retire_after_frames = 0;
