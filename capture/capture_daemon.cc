@@ -227,7 +227,7 @@ struct CaptureDaemon::Impl {
   std::atomic<bool> stop{false};
   bool started = false;
   TickClock clock;
-  std::thread clock_thread, health_thread;
+  std::thread clock_thread, health_thread, control_thread;
   std::mutex sleep_mu;
   std::condition_variable sleep_cv;
   UsbHotplug hotplug;
@@ -535,6 +535,54 @@ struct CaptureDaemon::Impl {
     return h;
   }
 
+  // Commands from the control API (server/control.h): SUB on
+  // endpoints.capture_control, topics "control.all" and "control.<camera id>".
+  // learn_background relearns the named cameras (all when none is named) from
+  // their next K frames; anything else is logged and ignored (the server
+  // refuses exposure/gain itself). The server authenticated the request: the
+  // token stays there, and this socket connects to the server only.
+  void ControlLoop() {
+    transport::SocketOptions so;
+    so.subscriptions = {"control.all"};
+    for (auto& c : cameras) so.subscriptions.push_back("control." + c->config.id);
+    auto sub = transport::Connect(zmq::socket_type::sub, config.endpoints.capture_control, so);
+    if (!sub.ok()) {
+      log->warn("capture: control commands not received: {}", sub.status().ToString());
+      return;
+    }
+    while (!stop.load()) {
+      auto m = transport::ReceiveMessage<v1::ControlRequest>(sub.value(), std::chrono::milliseconds(100));
+      if (!m.ok()) {
+        if (m.status().code() != StatusCode::kDeadlineExceeded)
+          log->warn("capture: control message dropped: {}", m.status().ToString());
+        continue;
+      }
+      const v1::ControlRequest& r = m.value().message;
+      if (!r.has_learn_background()) {
+        log->warn("capture: control request {} ignored (only learn_background is handled here)", r.request_id());
+        continue;
+      }
+      std::vector<std::string> ids(r.learn_background().camera_ids().begin(), r.learn_background().camera_ids().end());
+      // Exact topic matching: ZeroMQ filters by prefix ("control.cam1" also
+      // delivers "control.cam10"); learn_background always comes on .all.
+      if (m.value().topic != "control.all") continue;
+      log->info("capture: control request {}: learning the background of {} from the next {} frames",
+                r.request_id(), ids.empty() ? std::string("every camera") : std::to_string(ids.size()) + " camera(s)",
+                r.learn_background().frames() > 0 ? int(r.learn_background().frames()) : options.learn_frames);
+      Learn(ids, static_cast<int>(r.learn_background().frames()));
+    }
+  }
+
+  // The named cameras (all when empty) learn from their next K frames.
+  void Learn(const std::vector<std::string>& ids, int frames) {
+    for (auto& c : cameras) {
+      if (!ids.empty() && std::find(ids.begin(), ids.end(), c->config.id) == ids.end()) continue;
+      std::lock_guard<std::mutex> lock(c->mu);
+      c->learning.clear();
+      c->learn_remaining = std::max(2, frames > 0 ? frames : options.learn_frames);
+    }
+  }
+
   void HealthLoop() {
     int64_t last_log = 0;
     while (SleepFor(options.health_period_ms)) {
@@ -656,6 +704,7 @@ Status CaptureDaemon::Start() {
     }
   }
   d.health_thread = std::thread([&d] { d.HealthLoop(); });
+  if (!d.config.endpoints.capture_control.empty()) d.control_thread = std::thread([&d] { d.ControlLoop(); });
   d.log->info("capture: {} cameras, trigger {}, {} Hz, publishing on {}", d.cameras.size(),
               TriggerModeName(d.options.trigger), d.options.frame_rate, d.pub_endpoint);
   return Status::Ok();
@@ -676,18 +725,12 @@ void CaptureDaemon::Stop() {
     if (c->pipeline_thread.joinable()) c->pipeline_thread.join();
   }
   if (d.health_thread.joinable()) d.health_thread.join();
+  if (d.control_thread.joinable()) d.control_thread.join();
   d.hotplug.Stop();
   d.started = false;
 }
 
-void CaptureDaemon::RequestLearn(const std::vector<std::string>& ids, int frames) {
-  for (auto& c : impl_->cameras) {
-    if (!ids.empty() && std::find(ids.begin(), ids.end(), c->config.id) == ids.end()) continue;
-    std::lock_guard<std::mutex> lock(c->mu);
-    c->learning.clear();
-    c->learn_remaining = std::max(2, frames > 0 ? frames : impl_->options.learn_frames);
-  }
-}
+void CaptureDaemon::RequestLearn(const std::vector<std::string>& ids, int frames) { impl_->Learn(ids, frames); }
 
 bool CaptureDaemon::AllBackgroundsReady() const {
   for (auto& c : impl_->cameras) {

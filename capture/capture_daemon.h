@@ -7,6 +7,8 @@
 // answering is marked down after `down_after_ms` without a frame, reopened with
 // backoff, and never holds back the others: each camera has its own threads, and
 // a GVCP call blocked in retries only blocks its own camera's threads.
+// Control: a SUB on endpoints.capture_control takes learn_background requests
+// forwarded by the control API (server/control.h, topic "control.all").
 #pragma once
 
 #include <atomic>

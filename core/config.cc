@@ -22,6 +22,7 @@ endpoints:
   health_pub: tcp://127.0.0.1:7140
   client_pub: tcp://127.0.0.1:7200
   control: tcp://127.0.0.1:7300
+  capture_control: tcp://127.0.0.1:7310
   http: http://127.0.0.1:8080
 security:
   control_token: hullcast-local
@@ -49,6 +50,10 @@ sim:
   empty_frames: 50
 capture:
   learn_frames: 20
+  # Frame ids are wall-clock slots: a restarted capture daemon continues the
+  # room's sequence (ids from its own start would begin again at 0, and the
+  # recon sequencer would drop them as late).
+  frame_id_origin: wall
   # Green screen with shadows: chroma key and the statistical model together.
   background: {mode: combined}
 recon: {}
@@ -85,7 +90,8 @@ Status ParseEndpoints(const YAML::Node& node, const std::string& where, Endpoint
   if (!node.IsDefined() || node.IsNull()) return Status::Ok();
   if (!node.IsMap()) return InvalidArgumentError(where + ": expected a map, got " + Repr(node));
   HC_RETURN_IF_ERROR(CheckKnownKeys(node, {"capture_pub", "assembler_push", "sequencer_pull", "mesh_pub",
-                                           "track_pub", "health_pub", "client_pub", "control", "http"}, where));
+                                           "track_pub", "health_pub", "client_pub", "control", "capture_control", "http"},
+                                    where));
   HC_RETURN_IF_ERROR(ReadScalar(node, "capture_pub", where, &e->capture_pub));
   HC_RETURN_IF_ERROR(ReadScalar(node, "assembler_push", where, &e->assembler_push));
   HC_RETURN_IF_ERROR(ReadScalar(node, "sequencer_pull", where, &e->sequencer_pull));
@@ -94,6 +100,7 @@ Status ParseEndpoints(const YAML::Node& node, const std::string& where, Endpoint
   HC_RETURN_IF_ERROR(ReadScalar(node, "health_pub", where, &e->health_pub));
   HC_RETURN_IF_ERROR(ReadScalar(node, "client_pub", where, &e->client_pub));
   HC_RETURN_IF_ERROR(ReadScalar(node, "control", where, &e->control));
+  HC_RETURN_IF_ERROR(ReadScalar(node, "capture_control", where, &e->capture_control));
   HC_RETURN_IF_ERROR(ReadScalar(node, "http", where, &e->http));
   return Status::Ok();
 }
@@ -218,7 +225,8 @@ Status StudioConfig::Validate() const {
       {"capture_pub", &endpoints.capture_pub}, {"assembler_push", &endpoints.assembler_push},
       {"sequencer_pull", &endpoints.sequencer_pull}, {"mesh_pub", &endpoints.mesh_pub},
       {"track_pub", &endpoints.track_pub}, {"health_pub", &endpoints.health_pub},
-      {"client_pub", &endpoints.client_pub}, {"control", &endpoints.control}};
+      {"client_pub", &endpoints.client_pub}, {"control", &endpoints.control},
+      {"capture_control", &endpoints.capture_control}};
   for (const auto& [key, value] : eps) {
     if (!LooksLikeZmqEndpoint(*value)) {
       return InvalidArgumentError(Where(s, std::string("endpoints.") + key) + ": '" + *value +

@@ -25,6 +25,9 @@ struct Endpoints {
   // room binds loopback only (deploy/ configs for several hosts set the wildcard).
   std::string client_pub = "tcp://127.0.0.1:7200";      // server → native clients
   std::string control = "tcp://127.0.0.1:7300";         // ROUTER/DEALER control API
+  // Control API → capture hosts: the server binds a PUB, each capture daemon
+  // SUBs to topics "control.all" and "control.<camera id>" (learn background).
+  std::string capture_control = "tcp://127.0.0.1:7310";
   std::string http = "http://127.0.0.1:8080";           // browser viewer
   std::string health_pub = "tcp://127.0.0.1:7140";      // capture/recon health → server
 };

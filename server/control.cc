@@ -26,6 +26,7 @@ ControlOptions ControlOptions::FromConfig(const StudioConfig& config) {
   o.mesh_endpoint = config.endpoints.mesh_pub;
   o.track_endpoint = config.endpoints.track_pub;
   o.record_health_endpoint = config.endpoints.health_pub;
+  o.capture_command_endpoint = config.endpoints.capture_control;
   return o;
 }
 
@@ -203,10 +204,15 @@ v1::ControlReply ControlServer::Handle(std::string_view bytes) {
       forward("control.all");
       break;
     case v1::ControlRequest::kSetExposure:
-      forward("control." + request->set_exposure().camera_id());
-      break;
     case v1::ControlRequest::kSetGain:
-      forward("control." + request->set_gain().camera_id());
+      // The camera interface (capture/camera_device.h) applies exposure and
+      // gain in Configure, before acquisition starts; nothing changes them on
+      // a running camera. Saying so beats a reply of "forwarded" for a
+      // command that no capture daemon would apply.
+      result = FailedPreconditionError(
+          std::string(request->has_set_exposure() ? "set_exposure" : "set_gain") +
+          " is not supported at run time: set capture.camera." +
+          (request->has_set_exposure() ? "exposure_us" : "gain_db") + " in the studio config and restart capture");
       break;
     case v1::ControlRequest::COMMAND_NOT_SET:
       result = InvalidArgumentError("no command");  // Validate refuses this already

@@ -9,14 +9,17 @@
 //    endpoints, into start_recording.path; replies with RecordingStatus.
 //  - list_cameras: the latest CameraHealth of every camera seen on the health
 //    stream (SUB on endpoints.health_pub), sorted by camera id.
-//  - learn_background / set_exposure / set_gain: forwarded to the capture
-//    side. The server binds a PUB socket on `capture_command_endpoint`; each
+//  - learn_background: forwarded to the capture side. The server binds a PUB
+//    socket on `capture_command_endpoint` (endpoints.capture_control); the
 //    forwarded command is the ControlRequest (token cleared) published under
-//    topic "control.<camera_id>" (set_exposure/set_gain) or "control.all"
-//    (learn_background; its camera_ids say which cameras). Capture
-//    processes SUB to "control.<their camera id>" and "control.all". The
-//    reply says the command was forwarded, not that a camera applied it
-//    (that shows in the health stream: exposure_us / gain_db).
+//    topic "control.all" (its camera_ids say which cameras). Capture daemons
+//    SUB to "control.all" and "control.<their camera id>"
+//    (capture/capture_daemon.h). The reply says the command was forwarded,
+//    not that a camera applied it (that shows in the health stream:
+//    background_age_s restarts).
+//  - set_exposure / set_gain: refused with FailedPrecondition ("not supported
+//    at run time"): cameras take exposure and gain from the config when they
+//    are configured, and no backend changes them while acquiring.
 // Requests that do not parse, fail Validate, or carry the wrong token get an
 // error reply (ok=false, status_code, error), are logged and counted; the
 // server never aborts on them. Frames: a DEALER client sends [payload], a
@@ -46,8 +49,8 @@ struct ControlOptions {
   std::string mesh_endpoint, track_endpoint, record_health_endpoint;
   RecordWriterOptions writer;
   Status Validate() const;
-  // control, token, health and recorded streams from the studio config; the
-  // capture command endpoint keeps its default (the config has no field yet).
+  // control, capture_control, token, health and recorded streams from the
+  // studio config.
   static ControlOptions FromConfig(const StudioConfig& config);
 };
 

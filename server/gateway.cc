@@ -130,7 +130,7 @@ Result<GatewayOptions> GatewayOptions::FromConfig(const StudioConfig& config) {
     if (!s.IsMap()) return InvalidArgumentError(sw + ": must be a map");
     static const std::unordered_set<std::string> known = {"web_root", "io_threads", "client_queue",
                                                           "client_pub_hwm", "max_ws_clients",
-                                                          "draco_position_bits", "draco_speed"};
+                                                          "draco_position_bits", "draco_speed", "recordings_dir"};
     for (const auto& kv : s) {
       const std::string key = kv.first.as<std::string>();
       if (!known.count(key)) return InvalidArgumentError(sw + "." + key + ": unknown key");
@@ -138,6 +138,7 @@ Result<GatewayOptions> GatewayOptions::FromConfig(const StudioConfig& config) {
     int io_threads = o.io_threads, queue = static_cast<int>(o.client_queue), hwm = o.client_pub_hwm;
     int max_clients = static_cast<int>(o.max_ws_clients);
     HC_RETURN_IF_ERROR(ReadOptional(s, "web_root", sw, &o.web_root));
+    HC_RETURN_IF_ERROR(ReadOptional(s, "recordings_dir", sw, &o.recordings_dir));
     HC_RETURN_IF_ERROR(ReadOptional(s, "io_threads", sw, &io_threads));
     HC_RETURN_IF_ERROR(ReadOptional(s, "client_queue", sw, &queue));
     HC_RETURN_IF_ERROR(ReadOptional(s, "client_pub_hwm", sw, &hwm));

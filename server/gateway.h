@@ -85,11 +85,15 @@ struct GatewayOptions {
   proto::DracoOptions draco;    // for clients asking ?encoding=draco
   // Largest HTTP request body accepted (control requests are small).
   size_t max_request_body = 64 * 1024;
+  // Where the viewer's record button records when it names no path
+  // (`hullcast serve`: <recordings_dir>/<room>-<UTC date-time>).
+  std::string recordings_dir = "recordings";
 
   Status Validate() const;
   // Endpoints from config.endpoints (http's host:port), the rest from the
   // `server:` section: web_root, io_threads, client_queue, client_pub_hwm,
-  // max_ws_clients, draco_position_bits, draco_speed. Unknown keys are errors.
+  // max_ws_clients, draco_position_bits, draco_speed, recordings_dir. Unknown
+  // keys are errors.
   static Result<GatewayOptions> FromConfig(const StudioConfig& config);
 };
 

@@ -178,28 +178,35 @@ TEST_F(ControlApiTest, ListCamerasFromHealthAndForwardedCommands) {
   so.subscriptions = {"control.cam3", "control.all"};
   auto sub = transport::Connect(zmq::socket_type::sub, server_->capture_command_endpoint(), so);
   ASSERT_TRUE(sub.ok());
+  // Exposure and gain cannot change on a running camera: a clear error, and
+  // nothing goes to the capture side.
   v1::ControlRequest exp;
   exp.mutable_set_exposure()->set_camera_id("cam3");
   exp.mutable_set_exposure()->set_exposure_us(2500);
+  auto er = Call(exp);
+  EXPECT_FALSE(er.ok());
+  EXPECT_EQ(er.status_code(), static_cast<uint32_t>(StatusCode::kFailedPrecondition));
+  EXPECT_NE(er.error().find("not supported"), std::string::npos) << er.error();
+  v1::ControlRequest gain;
+  gain.mutable_set_gain()->set_camera_id("cam3");
+  gain.mutable_set_gain()->set_gain_db(3);
+  EXPECT_NE(Call(gain).error().find("not supported"), std::string::npos);
+  // learn_background is forwarded (token cleared); repeat until the SUB has joined.
+  v1::ControlRequest learn;
+  learn.mutable_learn_background()->add_camera_ids("cam3");
   std::optional<transport::ReceivedMessage<v1::ControlRequest>> got;
   const Deadline d2(10s);
   while (!got && !d2.Expired()) {
-    ASSERT_TRUE(Call(exp).ok());
+    ASSERT_TRUE(Call(learn).ok());
     auto m = transport::ReceiveMessage<v1::ControlRequest>(*sub, 100ms);
     if (m.ok()) got = std::move(*m);
   }
   ASSERT_TRUE(got.has_value());
-  EXPECT_EQ(got->topic, "control.cam3");
-  EXPECT_EQ(got->message.set_exposure().exposure_us(), 2500);
+  EXPECT_EQ(got->topic, "control.all");
+  EXPECT_TRUE(got->message.has_learn_background());
+  EXPECT_EQ(got->message.learn_background().camera_ids(0), "cam3");
   EXPECT_TRUE(got->message.token().empty());
-  v1::ControlRequest learn;
-  learn.mutable_learn_background();
-  ASSERT_TRUE(Call(learn).ok());
-  auto m = transport::ReceiveMessage<v1::ControlRequest>(*sub, 5s);
-  ASSERT_TRUE(m.ok());
-  EXPECT_EQ(m->topic, "control.all");
-  EXPECT_TRUE(m->message.has_learn_background());
-  EXPECT_GE(server_->counters().forwarded, 2u);
+  EXPECT_GE(server_->counters().forwarded, 1u);
 }
 
 TEST(ControlOptions, FromConfig) {
@@ -210,6 +217,7 @@ TEST(ControlOptions, FromConfig) {
   EXPECT_EQ(o.token, "tok");
   EXPECT_EQ(o.health_endpoint, config.endpoints.health_pub);
   EXPECT_EQ(o.mesh_endpoint, config.endpoints.mesh_pub);
+  EXPECT_EQ(o.capture_command_endpoint, config.endpoints.capture_control);
   EXPECT_TRUE(o.Validate().ok());
   ControlOptions bad = o;
   bad.control_endpoint.clear();
