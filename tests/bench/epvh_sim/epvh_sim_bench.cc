@@ -150,9 +150,11 @@ int main(int argc, char** argv) {
   const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
   sim::SimOptions so;
   so.motion = argc > 3 ? argv[3] : "dance";
-  so.num_cameras = 16;
-  so.width = 1280;
-  so.height = 1024;
+  // The room by default; other rooms for comparison (e.g. the live
+  // studio's 8 × 320×240): [cameras] [width] [height] after the motion.
+  so.num_cameras = argc > 4 ? std::atoi(argv[4]) : 16;
+  so.width = argc > 5 ? std::atoi(argv[5]) : 1280;
+  so.height = argc > 6 ? std::atoi(argv[6]) : 1024;
   auto studio = sim::Studio::Create(so);
   if (!studio.ok()) {
     std::printf("studio: %s\n", studio.status().ToString().c_str());
@@ -229,12 +231,15 @@ int main(int argc, char** argv) {
     sum_faces += es.output_triangles;
   }
   std::printf(
-      "SUMMARY %s 16x1280x1024, %d frames: mean %zu contour vertices, %zu output faces; medians per frame: contours "
+      "SUMMARY %s %dx%dx%d, %d frames: mean %zu contour vertices, %zu output faces; medians per frame: contours "
       "%.1f ms, EPVH serial %.2f ms (cpu %.2f), EPVH parallel %.2f ms (cpu %.2f), voxel carving 256^3 %.1f ms, ratio "
       "%.1fx; target <= 8 ms per frame: %s; not closed/manifold frames: %d\n",
-      so.motion.c_str(), frames, sum_contour / frames, sum_faces / frames, Median(contours_ms), Median(serial),
+      so.motion.c_str(), so.num_cameras, so.width, so.height, frames, sum_contour / frames, sum_faces / frames, Median(contours_ms), Median(serial),
       Median(serial_cpu), Median(parallel), Median(parallel_cpu), Median(voxel), Median(ratio),
-      std::min(Median(serial), Median(parallel)) <= 8.0 ? "met" : "NOT met", open);
+      so.num_cameras != 16 || so.width != 1280 || so.height != 1024 ? "(not this room)"
+      : std::min(Median(serial), Median(parallel)) <= 8.0            ? "met"
+                                                                     : "NOT met",
+      open);
   Finishing(**studio, 0, 2);
   return 0;
 }
