@@ -32,11 +32,11 @@ namespace hullcast::tracking {
 struct SegmentationOptions {
   // Edge length of the remeshed mesh (metres). 0 = the edge length of an
   // equilateral mesh of `target_vertices` vertices with the input's surface
-  // area; the isotropic remeshing lands at about 0.85× that many vertices
-  // (≈ 1,700 for one actor: edges ≈ 3.8 cm, ε ≈ 0.11 m for a 1.8 m figure,
-  // below the depth of an elbow or armpit concavity).
+  // area; the isotropic remeshing lands at 0.7–0.9× that many vertices
+  // (≈ 1,700 for one actor's EPVH hull: edges ≈ 3.8 cm, ε ≈ 0.11 m for a
+  // 1.8 m figure, below the depth of an elbow or armpit concavity).
   double target_edge_length = 0.0;
-  size_t target_vertices = 2000;
+  size_t target_vertices = 2300;
   // ε = epsilon_factor × average edge length of the simplified mesh (§2.5.1);
   // `epsilon` > 0 fixes it instead (one ε for a whole sequence).
   double epsilon_factor = 3.0;

@@ -27,6 +27,9 @@ Status RemeshOptions::Validate() const {
   if (!(collapse_factor > 0.0 && collapse_factor < 1.0)) {
     return InvalidArgumentError("remesh: collapse_factor must be in (0, 1)");
   }
+  if (!(crowd_factor > 0.0 && crowd_factor <= collapse_factor)) {
+    return InvalidArgumentError("remesh: crowd_factor must be in (0, collapse_factor]");
+  }
   if (iterations < 1 || iterations > 20) return InvalidArgumentError("remesh: iterations must be in [1, 20]");
   if (!(smoothing >= 0.0 && smoothing <= 1.0)) return InvalidArgumentError("remesh: smoothing must be in [0, 1]");
   if (!(min_normal_cosine > -1.0 && min_normal_cosine < 1.0)) {
@@ -520,7 +523,8 @@ Result<SimplifiedMesh> RemeshToEdgeLength(const TriangleMesh& input, const Remes
   // collapsing the crowd first, guarded against fold-overs only, removes most
   // of the input for a fraction of the operations, and the splits then fill
   // the strips once.
-  collapses += editor.CollapseShortEdges(low, std::numeric_limits<double>::infinity(), /*max_passes=*/4);
+  collapses += editor.CollapseShortEdges(options.crowd_factor * target, std::numeric_limits<double>::infinity(),
+                                         /*max_passes=*/4);
   for (int it = 0; it < options.iterations; ++it) {
     splits += editor.SplitLongEdges(high);
     collapses += editor.CollapseShortEdges(low, high, /*max_passes=*/3);

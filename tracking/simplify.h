@@ -59,11 +59,17 @@ struct RemeshOptions {
   // never create an edge above split_factor × L by a collapse). Botsch &
   // Kobbelt use 4/3 and 4/5, which converge to lengths close to L but churn:
   // on EPVH slivers each split of a long edge lands next to the split of its
-  // parallel neighbour and is collapsed again. 2 and 0.6 take about half the
+  // parallel neighbour and is collapsed again. 2 and 0.7 take about half the
   // operations and still give well-shaped triangles (5th percentile of the
   // smallest angle ≈ 15–25° on EPVH hulls against < 1° in the input).
   double split_factor = 2.0;
-  double collapse_factor = 0.6;
+  double collapse_factor = 0.7;
+  // First, edges below crowd_factor × L are collapsed guarded against
+  // fold-overs only (not against long edges): EPVH vertices crowd along the
+  // contour generators, and their slivers' far ends would refuse every
+  // guarded collapse. Kept below collapse_factor so a well-shaped input is
+  // not coarsened past the target by this unguarded pass.
+  double crowd_factor = 0.6;
   // Split / collapse / flip / smooth rounds after the first collapse of the
   // crowded input vertices. The result only feeds a segmentation (ε ≈ 3 L),
   // so rounds beyond two buy nothing there.
