@@ -364,6 +364,11 @@ struct Bound {
 struct Interval {
   Bound lo, hi;
 };
+struct RayCrossing {
+  double t;
+  uint32_t gen;
+  bool entering;
+};
 
 // Sorted generator triple packed in 64 bits (21 bits per face id).
 using Key = uint64_t;
@@ -626,13 +631,10 @@ void Hull::ViewingEdges() {
     const Face& F = faces_[f];
     const Cam& ci = cams_[F.cam];
     const Eigen::Vector3d D = ci.Direction(F.a);  // ray of the contour vertex at the start of face f
-    std::vector<Interval> cur{{{0.0, kNone}, {kInf, kNone}}}, next, mine;
-    struct Crossing {
-      double t;
-      uint32_t gen;
-      bool entering;
-    };
-    std::vector<Crossing> xs;
+    // Per-thread buffers: no allocation per ray once warm.
+    thread_local std::vector<Interval> cur, next, mine;
+    thread_local std::vector<RayCrossing> xs;
+    cur.assign(1, Interval{{0.0, kNone}, {kInf, kNone}});
     size_t collinear = 0, parallel = 0;
     for (size_t j = 0; j < n && !cur.empty(); ++j) {
       const Cam& cj = cams_[j];
@@ -697,9 +699,13 @@ void Hull::ViewingEdges() {
         const Eigen::Vector2d e = p1 - dir2 * 1e6;
         for (uint32_t g = cj.face_begin; g < cj.face_end; ++g) test(g, e, e + dir2, dir2);
       }
-      std::sort(xs.begin(), xs.end(), [](const Crossing& a, const Crossing& b) { return a.t < b.t; });
+      std::sort(xs.begin(), xs.end(), [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
       mine.clear();
-      if (xs.empty()) {
+      if (xs.empty() && pb.finite && pb.sector && E.z() > 0) {
+        // No crossing, and the visible part of the ray starts at the epipole,
+        // which lies outside the silhouette's vertices' half-plane (sector
+        // bins): the ray is wholly outside cone j.
+      } else if (xs.empty()) {
         // No crossing: the visible part of the ray is wholly in or out of the
         // silhouette; decide with one point of it.
         const Eigen::Vector3d X = E.z() > 0 ? Eigen::Vector3d(ci.C + 1e-9 * D) : Eigen::Vector3d(ci.C + 1e9 * D);
@@ -722,7 +728,7 @@ void Hull::ViewingEdges() {
       } else {
         bool inside = !xs.front().entering;
         Bound start{0.0, kNone};
-        for (const Crossing& x : xs) {
+        for (const RayCrossing& x : xs) {
           if (x.entering) {
             if (!inside) {
               start = {x.t, x.gen};

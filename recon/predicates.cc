@@ -56,16 +56,9 @@ int ExactOrient2dSign(double ax, double ay, double bx, double by, double cx, dou
 
 }  // namespace
 
-int Orient2dSign(double ax, double ay, double bx, double by, double cx, double cy) {
-  const double detleft = (ax - cx) * (by - cy);
-  const double detright = (ay - cy) * (bx - cx);
-  const double det = detleft - detright;
-  // Shewchuk's ccwerrboundA = (3 + 16 eps) eps with eps = 2^-53.
-  constexpr double kEps = 1.1102230246251565e-16;
-  constexpr double kErrBound = (3.0 + 16.0 * kEps) * kEps;
-  const double bound = kErrBound * (std::abs(detleft) + std::abs(detright));
-  if (det > bound) return 1;
-  if (-det > bound) return -1;
+int Orient2dSignExact(double ax, double ay, double bx, double by, double cx, double cy) {
+  // Called by the inline filter (predicates.h) when it cannot decide.
+  const double det = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx);
   if (!std::isfinite(det)) return 0;
   return ExactOrient2dSign(ax, ay, bx, by, cx, cy);
 }

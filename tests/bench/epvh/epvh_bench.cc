@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <ctime>
 #include <vector>
 
@@ -29,6 +30,12 @@ double ThreadCpuMs() {
   return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
+// Profiling runs (valgrind --tool=callgrind --toggle-collect=*ComputeEpvh*,
+// which counts the calling thread only) take a third argument "profile":
+// serial EPVH only, no voxel carving; a size of 0 skips the synthetic set.
+// The figures of issue 4 are the default run.
+bool g_profile = false;
+
 struct Best {
   double total = 1e300, prepare = 0, rays = 0, walks = 0, faces = 0, topo = 0;
 };
@@ -50,6 +57,7 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
   EpvhResult last;
   double best_parallel = 0;
   for (bool parallel : {true, false}) {
+    if (parallel && g_profile) continue;
     EpvhOptions opt;
     opt.parallel = parallel;
     Best best;
@@ -80,7 +88,7 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
         s.output_triangles, s.closed, s.manifold, best.total, best.prepare, best.rays, best.walks, best.faces,
         best.topo, all[all.size() / 2], repeats);
     if (!parallel) std::printf("    serial thread-CPU best %.2f ms\n", best_cpu);
-    if (!parallel) {
+    if (!parallel && !g_profile) {
       // Voxel carving of the same masks over the hull's box (padded 5 %).
       Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
       for (const auto& p : last.mesh.positions) {
@@ -102,7 +110,7 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
                   vox_repeats, g.volume(), last.mesh.SignedVolume());
       std::printf("%s ratio voxel carving / EPVH (parallel best): %.1fx   [contours %.1f ms, not in EPVH time]\n",
                   name, vox_best / best_parallel, ms_contours);
-    } else {
+    } else if (parallel) {
       best_parallel = best.total;
     }
   }
@@ -112,6 +120,7 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
 
 int main(int argc, char** argv) {
   const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 20;
+  g_profile = argc > 3 && std::string(argv[3]) == "profile";
   auto dino = testing::LoadDinoSparse(HULLCAST_SOURCE_DIR);
   if (dino.ok()) {
     std::vector<Camera> cams;
@@ -126,6 +135,7 @@ int main(int argc, char** argv) {
   }
   // 24 views of a blobby figure at high resolution: ≈ 37,000 contour vertices.
   const int size = argc > 2 ? std::atoi(argv[2]) : 3900;  // 3900 px: ≈ 37,000 contour vertices
+  if (size <= 0) return 0;
   std::vector<Camera> cams = testing::RingRig(24, 4.0, 20, size * 1.1, size, size);
   std::vector<cv::Mat> masks;
   const testing::Shape figure = testing::BlobbyFigure();
