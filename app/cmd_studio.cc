@@ -1,7 +1,15 @@
 // hullcast studio [--config F] [--frames N]: every daemon of the room as its own
-// process on loopback (sim --serve, capture, recon, track, serve) from one
-// config, supervised (restart with backoff, logs prefixed per process, clean
-// shutdown on Ctrl-C); prints the viewer URL once the gateway answers.
+// process on loopback (sim --serve, capture, the recon roles — assembler, one
+// process per worker, sequencer —, track, serve) from one config, supervised
+// (restart with backoff, logs prefixed per process, clean shutdown on Ctrl-C);
+// prints the viewer URL once the gateway answers. `--state-file F` keeps a JSON
+// list of the daemons' pids and restarts (app/supervisor.h).
+//
+// Restarts: a recon worker is one process per worker so that losing one costs
+// only the frames it held (the assembler's PUSH deals to the others meanwhile).
+// A restarted capture daemon reuses the background models its first run
+// learnt from the empty stage (capture.background_dir): relearning from the
+// live stage would take the performers into the background.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -9,16 +17,19 @@
 
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <regex>
 
 #include "app/command.h"
 #include "app/supervisor.h"
+#include "capture/capture_daemon.h"
 #include "core/clock.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "core/transport.h"
+#include "recon/recon_daemon.h"
 
 namespace hullcast::app {
 namespace {
@@ -32,6 +43,7 @@ struct StudioArgs {
   double timeout_s = 0;
   bool print_config = false;
   std::vector<std::string> without;
+  std::string state_file;
 };
 
 bool HasCommand(const std::string& name) {
@@ -79,30 +91,71 @@ int RunStudio(const StudioArgs& a, const CommandContext& ctx) {
     return std::find(a.without.begin(), a.without.end(), name) != a.without.end();
   };
   std::vector<ChildSpec> children;
-  auto add = [&](const std::string& name, std::vector<std::string> args) {
-    if (skip(name)) return;
+  auto argv_of = [&](const std::vector<std::string>& args) {
+    std::vector<std::string> argv = {self};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.insert(argv.end(), config_args.begin(), config_args.end());
+    return argv;
+  };
+  // `group` is what --without names ("recon" leaves out every recon role).
+  auto add = [&](const std::string& name, const std::string& group, std::vector<std::string> args) -> ChildSpec* {
+    if (skip(group)) return nullptr;
     if (!HasCommand(args[0])) {
       Log("studio")->warn("'hullcast {}' is not part of this build; the room runs without it", args[0]);
-      return;
+      return nullptr;
     }
-    ChildSpec spec{name, {self}};
-    spec.argv.insert(spec.argv.end(), args.begin(), args.end());
-    spec.argv.insert(spec.argv.end(), config_args.begin(), config_args.end());
-    children.push_back(std::move(spec));
+    children.push_back(ChildSpec{name, argv_of(args), {}});
+    return &children.back();
   };
+  auto recon_options = recon::ReconOptions::FromConfig(room);
+  if (!recon_options.ok()) {
+    std::cerr << "hullcast studio: " << recon_options.status().ToString() << "\n";
+    return 2;
+  }
+  auto capture_options = capture::CaptureOptions::FromConfig(room);
+  if (!capture_options.ok()) {
+    std::cerr << "hullcast studio: " << capture_options.status().ToString() << "\n";
+    return 2;
+  }
+  children.reserve(8 + static_cast<size_t>(recon_options->workers));
   // Order matters only for start-up noise: producers of each socket's peer
   // first. Shutdown runs in reverse.
-  if (room.sim.IsDefined() && !room.sim.IsNull() && room.sim.size() > 0) add("sim", {"sim", "--serve"});
-  add("serve", {"serve"});
-  add("recon", {"recon", "--role", "all"});
-  add("track", {"track"});
+  if (room.sim.IsDefined() && !room.sim.IsNull() && room.sim.size() > 0) add("sim", "sim", {"sim", "--serve"});
+  add("serve", "serve", {"serve"});
+  add("recon-sequencer", "recon", {"recon", "--role", "sequencer"});
+  add("recon-assembler", "recon", {"recon", "--role", "assembler"});
+  for (int i = 0; i < recon_options->workers; ++i)
+    add("recon-worker-" + std::to_string(i), "recon", {"recon", "--role", "worker", "--workers", "1"});
+  add("track", "track", {"track"});
   // A simulated room opens on an empty stage (sim.empty_frames): the capture
   // daemon learns its background from the first capture.learn_frames of it.
+  // Only the first start does: a restart loads the models it saved.
+  const bool learn_first = room.sim.IsMap() && room.sim["empty_frames"] && room.sim["empty_frames"].as<int>(0) > 0;
   std::vector<std::string> capture_args = {"capture"};
-  if (room.sim.IsMap() && room.sim["empty_frames"] && room.sim["empty_frames"].as<int>(0) > 0) {
-    capture_args.push_back("--learn-background");
+  if (learn_first) capture_args.push_back("--learn-background");
+  if (ChildSpec* capture = add("capture", "capture", capture_args); capture && learn_first) {
+    const auto studio_start = std::filesystem::file_time_type::clock::now();
+    capture->restart_argv = [argv_of, studio_start, &room, dir = capture_options->background_dir] {
+      // Every camera's model saved by this session's first capture run: reuse.
+      // Otherwise (it died while still learning) a model from an earlier
+      // session may not fit this room: learn again, from the stage as it is now.
+      std::vector<std::string> missing;
+      for (const auto& cam : room.cameras) {
+        const std::filesystem::path p = std::filesystem::path(dir) / (cam.id + ".hcbg");
+        std::error_code ec;
+        const auto written = std::filesystem::last_write_time(p, ec);
+        if (ec || written < studio_start) missing.push_back(cam.id);
+      }
+      if (missing.empty()) {
+        Log("studio")->info("capture restart: reusing the background models in {}", dir);
+        return argv_of({"capture"});
+      }
+      Log("studio")->warn("capture restart: {} of {} cameras have no background model from this session (first: {}); "
+                          "learning from the live stage",
+                          missing.size(), room.cameras.size(), missing.front());
+      return argv_of({"capture", "--learn-background"});
+    };
   }
-  add("capture", capture_args);
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -117,7 +170,9 @@ int RunStudio(const StudioArgs& a, const CommandContext& ctx) {
     return 2;
   }
 
-  Supervisor supervisor;
+  SupervisorOptions supervisor_options;
+  supervisor_options.state_file = a.state_file;
+  Supervisor supervisor(supervisor_options);
   if (Status s = supervisor.Start(children); !s.ok()) {
     std::cerr << "hullcast studio: " << s.ToString() << "\n";
     supervisor.Shutdown();
@@ -179,6 +234,7 @@ RegisterCommand reg("studio", [](CLI::App& root, CommandContext& ctx) {
   sub->add_option("--frames", args->frames, "stop after this many mesh frames (default: run until Ctrl-C)");
   sub->add_option("--timeout", args->timeout_s, "give up after this many seconds (exit 3)");
   sub->add_option("--without", args->without, "leave out these daemons (sim, capture, recon, track, serve)");
+  sub->add_option("--state-file", args->state_file, "keep a JSON list of the daemons (name, pid, restarts) here");
   sub->add_flag("--print-config", args->print_config, "print the config the room would run and exit");
   sub->callback([args, &ctx] { ctx.exit_code = RunStudio(*args, ctx); });
 });

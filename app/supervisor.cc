@@ -11,7 +11,10 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "core/clock.h"
 #include "core/log.h"
@@ -64,6 +67,36 @@ Status Supervisor::Start(const std::vector<ChildSpec>& children) {
   return Status::Ok();
 }
 
+void Supervisor::WriteState() const {
+  if (options_.state_file.empty()) return;
+  std::ostringstream j;
+  j << "{\"supervisor_pid\":" << getpid() << ",\"children\":[";
+  for (size_t i = 0; i < children_.size(); ++i) {
+    const Child* c = children_[i];
+    std::string name;
+    for (char ch : c->spec.name) {
+      if (ch == '"' || ch == '\\') name += '\\';
+      name += ch;
+    }
+    j << (i ? "," : "") << "{\"name\":\"" << name << "\",\"pid\":" << c->pid
+      << ",\"running\":" << (c->pid > 0 ? "true" : "false") << ",\"restarts\":" << c->restarts
+      << ",\"last_exit_status\":" << c->last_exit_status << "}";
+  }
+  j << "]}\n";
+  const std::string tmp = options_.state_file + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << j.str();
+    if (!out) {
+      Log("studio")->warn("state file {}: cannot write", tmp);
+      return;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, options_.state_file, ec);
+  if (ec) Log("studio")->warn("state file {}: {}", options_.state_file, ec.message());
+}
+
 Status Supervisor::Spawn(Child& child) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) return IoError(std::string("pipe: ") + std::strerror(errno));
@@ -99,6 +132,7 @@ Status Supervisor::Spawn(Child& child) {
   child.started_ns = MonotonicNanos();
   child.restart_at_ns = 0;
   Log("studio")->info("started {} (pid {})", child.spec.name, pid);
+  WriteState();
   return Status::Ok();
 }
 
@@ -162,6 +196,7 @@ void Supervisor::Poll(int timeout_ms) {
     Log("studio")->warn("{} {}; restarting in {} ms", c->spec.name, how, c->backoff_ms);
     c->restart_at_ns = now + int64_t{c->backoff_ms} * 1000000;
     c->backoff_ms = std::min(c->backoff_ms * 2, options_.max_backoff_ms);
+    WriteState();
   }
   // Restarts whose backoff has passed.
   for (Child* c : children_) {
@@ -172,6 +207,10 @@ void Supervisor::Poll(int timeout_ms) {
       c->out_fd = -1;
     }
     ++c->restarts;
+    if (c->spec.restart_argv) {
+      std::vector<std::string> argv = c->spec.restart_argv();
+      if (!argv.empty()) c->spec.argv = std::move(argv);
+    }
     Status s = Spawn(*c);
     if (!s.ok()) {
       Log("studio")->error("restarting {}: {}", c->spec.name, s.ToString());
@@ -214,6 +253,7 @@ void Supervisor::Shutdown() {
     ForwardOutput(*c, true);
     Log("studio")->info("stopped {}", c->spec.name);
   }
+  WriteState();
 }
 
 std::vector<ChildStatus> Supervisor::Children() const {

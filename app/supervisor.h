@@ -18,6 +18,11 @@ namespace hullcast::app {
 struct ChildSpec {
   std::string name;               // log prefix: "sim", "capture", "recon", ...
   std::vector<std::string> argv;  // argv[0] is the program path
+  // When set, the argv of a restart (called at each restart). Why: a first
+  // start may do what a restart must not — the capture daemon learns its
+  // background from the empty stage once; a restarted one must reuse the
+  // saved models, the stage is no longer empty.
+  std::function<std::vector<std::string>()> restart_argv;
 };
 
 struct SupervisorOptions {
@@ -29,6 +34,10 @@ struct SupervisorOptions {
   // On shutdown: SIGTERM, then SIGKILL after this grace period.
   int shutdown_grace_ms = 5000;
   bool prefix_logs = true;
+  // When set, a JSON document of every child (name, pid, restarts, running,
+  // last exit) is written here, atomically (temporary file + rename), after
+  // each start and exit: tools and tests find the daemons' pids in it.
+  std::string state_file;
   Status Validate() const;
 };
 
@@ -61,6 +70,7 @@ class Supervisor {
   struct Child;
   Status Spawn(Child& child);
   void ForwardOutput(Child& child, bool flush_all);
+  void WriteState() const;
   SupervisorOptions options_;
   std::vector<Child*> children_;
   bool shutting_down_ = false;

@@ -2,8 +2,9 @@
 // sim --serve, capture, recon, (track) and serve as supervised processes; a
 // native ZeroMQ client on the gateway's client endpoint receives >= 95 % of the
 // mesh frames, in order, and the trigger-to-client latency is printed from the
-// per-stage timestamps. The room uses its own loopback addresses and ports so it
-// does not collide with another room on this host.
+// per-stage timestamps. The room uses its own loopback addresses and ports
+// (17100-17109, 127.0.0.30-37) so it does not collide with another room on
+// this host.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,6 +21,7 @@
 #include "core/clock.h"
 #include "core/transport.h"
 #include "proto/messages.h"
+#include "tests/e2e/e2e_room.h"
 
 namespace hullcast {
 namespace {
@@ -28,46 +30,9 @@ namespace fs = std::filesystem;
 
 constexpr int kFrames = 500;
 
-std::string RoomYaml(int base_port, int first_address, const std::string& background_dir) {
-  std::ostringstream y;
-  y << "room: e2e\nframe_rate: 25\nendpoints:\n";
-  const char* names[] = {"capture_pub", "assembler_push", "sequencer_pull", "mesh_pub", "track_pub",
-                         "health_pub", "client_pub", "control"};
-  for (int i = 0; i < 8; ++i) y << "  " << names[i] << ": tcp://127.0.0.1:" << base_port + i << "\n";
-  y << "  http: http://127.0.0.1:" << base_port + 8 << "\n";
-  y << "security: {control_token: e2e-token}\nhosts:\n  - {name: local, address: 127.0.0.1}\ncameras:\n";
-  for (int i = 0; i < 8; ++i) {
-    char id[16], serial[16];
-    std::snprintf(id, sizeof(id), "cam%02d", i);
-    std::snprintf(serial, sizeof(serial), "HC-E2E-%02d", i);
-    y << "  - {id: " << id << ", backend: aravis, host: local, address: 127.0.0." << first_address + i
-      << ", serial: " << serial << "}\n";
-  }
-  y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: 320, height: 240, frame_rate: 25, empty_frames: 50}\n";
-  y << "capture: {learn_frames: 20, background_dir: '" << background_dir << "', background: {mode: combined}}\n";
-  return y.str();
-}
-
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::freopen(log_path.c_str(), "w", stdout);
-    (void)f;
-    dup2(STDOUT_FILENO, STDERR_FILENO);
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5))];
-}
+using e2e::Percentile;
+using e2e::RoomYaml;
+using e2e::Spawn;
 
 TEST(StudioE2E, NativeClientReceivesFramesInOrder) {
   const fs::path dir = fs::path(HULLCAST_BINARY_DIR) / "e2e-studio";
