@@ -29,7 +29,7 @@
 #include "tracking/segmentation_metrics.h"
 #include "tracking/simplify.h"
 #ifdef HULLCAST_BENCH_EPVH
-#include "tests/unit/tracking/epvh_frames.h"
+#include "tests/integration/tracking_eval/sim_hulls.h"
 #endif
 
 namespace {
@@ -198,12 +198,12 @@ int main(int argc, char** argv) {
       continue;
     }
     for (int64_t f : frames) {
-      auto hull = testing::MakeEpvhHull(**studio, f);
+      auto hull = eval::MakeSimHull(**studio, f);
       if (!hull.ok()) {
         std::printf("EPVH %s frame %ld: %s\n", motion.c_str(), static_cast<long>(f), hull.status().ToString().c_str());
         continue;
       }
-      cases.push_back({"EPVH " + motion + " frame " + std::to_string(f), std::move(hull->hull), std::move(hull->truth)});
+      cases.push_back({"EPVH " + motion + " frame " + std::to_string(f), std::move(hull->hull), std::move(hull->labels)});
     }
   }
 #endif

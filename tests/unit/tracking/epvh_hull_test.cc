@@ -5,15 +5,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "tests/unit/tracking/epvh_frames.h"
+#include "tests/integration/tracking_eval/sim_hulls.h"
 #include "tracking/convex_segmentation.h"
 #include "tracking/segmentation_metrics.h"
 
 namespace hullcast::tracking {
 namespace {
-
-using testing::HullFrame;
-using testing::MakeEpvhHull;
 
 TEST(EpvhHulls, DanceFramesSegmentIntoParts) {
   sim::SimOptions o;
@@ -23,14 +20,14 @@ TEST(EpvhHulls, DanceFramesSegmentIntoParts) {
   double rand_sum = 0.0;
   int frames = 0;
   for (int64_t index : {0, 40, 80}) {
-    auto made = MakeEpvhHull(**studio, index);
+    auto made = eval::MakeSimHull(**studio, index);
     ASSERT_TRUE(made.ok()) << made.status().ToString();
-    const HullFrame& f = *made;
+    const eval::SimHull& f = *made;
     ASSERT_GT(f.hull.num_vertices(), 100u);
     auto r = SegmentConvex(f.hull);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
-    const double rand = RandIndex(r->primary, f.truth);
-    const PurityReport purity = SegmentPurity(r->segments, f.truth);
+    const double rand = RandIndex(r->primary, f.labels);
+    const PurityReport purity = SegmentPurity(r->segments, f.labels);
     std::printf("dance frame %ld: hull V=%zu segments=%zu rand=%.3f purity=%.3f\n  %s\n", static_cast<long>(index),
                 f.hull.num_vertices(), r->segments.size(), rand, purity.weighted, r->summary.ToString().c_str());
     // Every vertex covered; a body is more than one convex piece.
