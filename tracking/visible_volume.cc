@@ -1,6 +1,7 @@
 #include "tracking/visible_volume.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -35,15 +36,19 @@ bool VisibilityOracle::Blocked(uint32_t vertex) {
   return blocked_[vertex] != 0;
 }
 
-size_t VisibilityOracle::CountBlocked(const std::vector<uint32_t>& ring) {
+size_t VisibilityOracle::CountBlocked(const std::vector<uint32_t>& ring, size_t enough) {
   pending_.clear();
   targets_.clear();
+  size_t known = 0;
   for (uint32_t v : ring) {
     if (tested_[v] != generation_) {
       pending_.push_back(v);
       targets_.push_back(mesh_.positions[v]);
+    } else {
+      known += blocked_[v];
     }
   }
+  if (known > enough) return known;
   if (!pending_.empty()) {
     scene_.OccludedBatch(viewpoint_, targets_, margin_, result_);
     for (size_t i = 0; i < pending_.size(); ++i) {
@@ -109,8 +114,9 @@ VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh&
     settled[x] = 1;
     if (x != viewpoint) {
       const auto& ring = graph.rings[x];
-      const size_t hidden = oracle.CountBlocked(ring);
-      if (static_cast<double>(hidden) > options.max_blocked_fraction * static_cast<double>(ring.size())) {
+      const double allowed_hidden = options.max_blocked_fraction * static_cast<double>(ring.size());
+      const size_t hidden = oracle.CountBlocked(ring, static_cast<size_t>(std::floor(allowed_hidden)));
+      if (static_cast<double>(hidden) > allowed_hidden) {
         ++vv.occluded;
         vv.distance[x] = std::numeric_limits<double>::infinity();
         if (parent[x] != UINT32_MAX) has_occluded_child[parent[x]] = 1;

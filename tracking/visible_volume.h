@@ -26,8 +26,11 @@ class VisibilityOracle {
   VisibilityOracle(const TriangleMesh& mesh, const RayScene& scene, double margin);
   void SetViewpoint(const Eigen::Vector3d& viewpoint);
   const Eigen::Vector3d& viewpoint() const { return viewpoint_; }
-  // Number of vertices of `ring` hidden from the viewpoint.
-  size_t CountBlocked(const std::vector<uint32_t>& ring);
+  // Number of vertices of `ring` hidden from the viewpoint. When the vertices
+  // already tested for this viewpoint show more than `enough` hidden ones,
+  // the count of those is returned without casting rays for the rest (the
+  // caller only asks whether the count exceeds `enough`).
+  size_t CountBlocked(const std::vector<uint32_t>& ring, size_t enough = SIZE_MAX);
   bool Blocked(uint32_t vertex);
   size_t rays() const { return rays_; }
 
