@@ -98,9 +98,13 @@ struct TrackerOptions {
   // (same id, seed frame and pose). A live segment unmatched at
   // `refresh_retire_after` refreshes in a row is retired; unmatched static
   // segments no live segment mostly covers are added.
-  int refresh_frames = 10;
-  double refresh_match_overlap = 0.3;
-  int refresh_retire_after = 2;
+  // Defaults measured on the simulator's dance through EPVH hulls (100
+  // frames): every 5 frames, match ≥ 0.5, retire at the first miss gave
+  // temporal coherence 0.83 against 0.74 for (10, 0.3, 2) and 0.59 without
+  // refresh; every 3 frames 0.88 at twice the new ids and segmentations.
+  int refresh_frames = 5;
+  double refresh_match_overlap = 0.5;
+  int refresh_retire_after = 1;
   // Report each segment's points in frame coordinates (TrackedSegment::points).
   bool report_points = false;
   // Meshes with fewer vertices / faces are degenerate: a warning, no update.

@@ -106,13 +106,15 @@ TrackerOptions EvalOptions() {
 // What the test holds, per sequence: the ε-cover on every vertex of every
 // frame and the Rand index target of issue 7 (asserted); coherence and the
 // comparison with the baseline are printed beside the issue's targets
-// (coherence ≥ 0.9, both figures above the baseline's), which the tracker
-// does not reach on these sequences yet: the dance crosses the legs until the
-// feet touch and lays the arms on the belly, and segments slide between the
-// merged parts (the thesis' own failure case, §3.5 and figure 3.9-b). The
-// floors asserted below are regression guards under today's figures (dance
-// 0.66-0.68, handshake 0.82-0.87 over 200 frames; baseline 0.87 / 0.88, its
-// ids renewed ten times as often), not the targets.
+// (coherence ≥ 0.9, both figures above the baseline's), which are met only
+// in part: measured over 200 frames, coherence 0.87 on the dance (baseline
+// 0.85) and 0.91 on the handshake (baseline 0.84), Rand index 0.922 / 0.956
+// against the baseline's 0.933 / 0.967. The dance crosses the legs until the
+// feet touch and lays the arms on the belly; segments slide between the
+// merged parts (the thesis' own failure case, §3.5 and figure 3.9-b) until
+// the periodic refresh retires them. The hulls differ slightly from run to
+// run (parallel EPVH), and so do the figures by about ±0.02: the coherence
+// floors asserted below are regression guards, not the targets.
 struct Floors {
   double coherence;
 };
@@ -186,9 +188,9 @@ void EvaluateSequence(const std::string& motion, const Floors& floors) {
   EXPECT_LT(3 * a.ids, b.ids) << motion;
 }
 
-TEST(TrackingEval, DanceThroughEpvhHulls) { EvaluateSequence("dance", {0.6}); }
+TEST(TrackingEval, DanceThroughEpvhHulls) { EvaluateSequence("dance", {0.8}); }
 
-TEST(TrackingEval, HandshakeThroughEpvhHulls) { EvaluateSequence("handshake", {0.75}); }
+TEST(TrackingEval, HandshakeThroughEpvhHulls) { EvaluateSequence("handshake", {0.85}); }
 
 // Acceptance 2, first half: the juggler's club, held in the right hand, is
 // thrown; within 10 frames of leaving the hand it is a segment of its own.
