@@ -209,7 +209,7 @@ static RegisterCommand reg("segment", [](CLI::App& root, CommandContext& ctx) {
   sub->add_option("--meshes", args->meshes, "glob of mesh files (.ply/.off/.obj), one frame each, sorted")->required();
   sub->add_option("--out", args->out, "output directory (PLY with a `segment` property + JSON per frame)")->required();
   sub->add_option("--target-edge", args->target_edge, "edge length of the simplified mesh in metres (default: automatic)");
-  sub->add_option("--target-vertices", args->target_vertices, "size of the simplified mesh when automatic (default 3000)");
+  sub->add_option("--target-vertices", args->target_vertices, "vertex count the remeshing aims at when automatic (default 2300; the result has about 0.85 x as many)");
   sub->add_option("--epsilon", args->epsilon, "convexity tolerance ε in metres (default 3 × simplified edge length)");
   sub->add_flag("--no-ply", args->no_ply, "write only the JSON files");
   sub->callback([args, &ctx] { ctx.exit_code = Run(*args); });

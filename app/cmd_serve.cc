@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "server/control.h"
@@ -39,7 +40,7 @@ int RunServe(const ServeArgs& a, const CommandContext& ctx) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
-  auto config = LoadStudioConfig(path);
+  auto config = LoadRoomConfig(path);
   if (!config.ok()) {
     std::cerr << "hullcast serve: " << config.status().ToString() << "\n";
     return 2;

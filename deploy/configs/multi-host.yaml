@@ -13,7 +13,7 @@
 # health_pub (hosts[].endpoints); the assembler connects to the list of all
 # capture PUBs, the gateway to all health PUBs; recon-1 binds the assembler's
 # PUSH, the sequencer's PULL and the mesh PUB; the server binds track, client,
-# control and HTTP. Cameras are triggered by one trigger box wired to every
+# control, the capture-control PUB (learn background) and HTTP. Cameras are triggered by one trigger box wired to every
 # camera's Line0, and frame ids come from wall time (PTP/NTP on every host),
 # so both capture hosts give a trigger the same id.
 #
@@ -34,6 +34,7 @@ endpoints:
   track_pub: tcp://10.0.0.30:7130
   client_pub: tcp://10.0.0.30:7200
   control: tcp://10.0.0.30:7300
+  capture_control: tcp://10.0.0.30:7310
   http: http://10.0.0.30:8080
 security:
   server_public_key: 'lqhhzJ$5$vG}.q}J{r[TTf4&s&VZU!OG}F[U(w8W'

@@ -76,6 +76,17 @@ TEST(DeployConfigs, EveryConfigLoadsForEveryHost) {
   }
 }
 
+// simulated-room.yaml documents the embedded default: they must not drift apart.
+TEST(DeployConfigs, SimulatedRoomIsTheEmbeddedDefault) {
+  auto file = LoadStudioConfig((kConfigs / "simulated-room.yaml").string());
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  auto embedded = ParseStudioConfig(DefaultStudioYaml(), "embedded");
+  ASSERT_TRUE(embedded.ok());
+  EXPECT_EQ(YAML::Dump(YAML::LoadFile((kConfigs / "simulated-room.yaml").string())),
+            YAML::Dump(YAML::Load(DefaultStudioYaml())))
+      << "regenerate it: hullcast studio --print-config (keep the three header lines)";
+}
+
 TEST(DeployConfigs, MultiHostRoomFitsTogether) {
   auto room = LoadStudioConfig((kConfigs / "multi-host.yaml").string());
   ASSERT_TRUE(room.ok()) << room.status().ToString();
