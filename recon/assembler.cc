@@ -34,7 +34,8 @@ std::string AssemblerSummary::ToString() const {
     << " (missing views " << missing_views << "), dropped " << dropped << ", evicted " << evicted << ", late " << late
     << ", duplicates " << duplicates << ", bad " << bad() << " (corrupt " << corrupt << ", schema " << schema_mismatch
     << ", invalid " << invalid << ", unknown camera " << unknown_camera << ", topic " << topic_mismatch
-    << "), in flight " << in_flight << ", restarts " << restarts << ", assembly ms mean " << assembly_ms_mean
+    << "), in flight " << in_flight << ", restarts " << restarts << ", settled early " << settled
+    << ", assembly ms mean " << assembly_ms_mean
     << " max " << assembly_ms_max;
   return s.str();
 }
@@ -44,6 +45,26 @@ Assembler::Assembler(AssemblerOptions options, std::function<int64_t()> wall_clo
   if (Status s = options_.Validate(); !s.ok()) throw std::invalid_argument(s.ToString());
   if (!wall_clock_) wall_clock_ = [] { return WallNanos(); };
   for (size_t i = 0; i < options_.expected_camera_ids.size(); ++i) index_of_[options_.expected_camera_ids[i]] = i;
+  streams_.resize(options_.expected_camera_ids.size());
+}
+
+bool Assembler::Settled(const OpenFrame& f) const {
+  for (size_t i = 0; i < f.views.size(); ++i) {
+    if (!f.views[i] && !f.given_up[i]) return false;
+  }
+  return true;
+}
+
+void Assembler::CloseSettled(int64_t now_ns, std::vector<v1::ViewSet>* out) {
+  for (auto it = open_.begin(); it != open_.end();) {
+    auto next = std::next(it);
+    if (Settled(it->second)) {
+      if (it->second.count < it->second.views.size()) ++summary_.settled;
+      Close(it, now_ns, /*evicted=*/false, out);
+    }
+    it = next;
+  }
+  summary_.in_flight = open_.size();
 }
 
 Status Assembler::AddMessage(std::string_view topic, std::string_view payload, int64_t now_ns,
@@ -123,7 +144,20 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
     finished_order_.clear();
     newest_finished_.reset();
     forgotten_max_.reset();
+    for (auto& c : streams_) c.seen = false;
   }
+  // The camera's stream: a view with dropped_before > 0 says the frames since
+  // its previous view are not coming from it (capture publishes a camera's
+  // views in frame order, capture/capture_daemon.cc).
+  const size_t cam = idx->second;
+  CameraStream& stream = streams_[cam];
+  if (view.dropped_before() > 0) {
+    for (auto& [open_id, f] : open_) {
+      if (open_id < id && (!stream.seen || open_id > stream.last_frame_id) && !f.views[cam]) f.given_up[cam] = true;
+    }
+  }
+  stream.seen = true;
+  stream.last_frame_id = id;
   auto it = open_.find(id);
   if (it == open_.end() && IsFinished(id)) {
     ++summary_.late;
@@ -139,20 +173,24 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
     f.first_ns = now_ns;
     f.deadline_ns = now_ns + options_.deadline_ns;
     f.views.resize(options_.expected_camera_ids.size());
+    f.given_up.assign(options_.expected_camera_ids.size(), false);
     it = open_.emplace(id, std::move(f)).first;
   }
   OpenFrame& f = it->second;
-  auto& slot = f.views[idx->second];
+  auto& slot = f.views[cam];
   if (slot) {
     ++summary_.duplicates;
     Log("recon")->debug("assembler: duplicate view of frame {} from '{}'", id, view.camera_id());
+    CloseSettled(now_ns, out);
     return Status::Ok();
   }
   slot = std::move(view);
+  f.given_up[cam] = false;
   ++f.count;
   ++summary_.views;
   if (f.count == f.views.size()) Close(it, now_ns, /*evicted=*/false, out);
-  summary_.in_flight = open_.size();
+  // This view may also settle other frames (its camera gave them up).
+  CloseSettled(now_ns, out);
   return Status::Ok();
 }
 
@@ -164,7 +202,7 @@ void Assembler::Poll(int64_t now_ns, std::vector<v1::ViewSet>* out) {
     if (it->second.deadline_ns <= now_ns) Close(it, now_ns, /*evicted=*/false, out);
     it = next;
   }
-  summary_.in_flight = open_.size();
+  CloseSettled(now_ns, out);
 }
 
 std::optional<int64_t> Assembler::NextDeadline() const {

@@ -4,12 +4,18 @@
 //
 // A frame is emitted
 //  - as soon as every expected camera has delivered (complete), or
+//  - as soon as every camera still missing is known not to deliver it
+//    (settled): the camera's next view said it dropped the frames in between
+//    (SilhouetteFrame.dropped_before > 0 on a later frame id). Waiting for a
+//    view that is not coming only adds latency, and a lost view is the common
+//    case of a partial frame; or
 //  - at its deadline (measured from the arrival of its first view) when at
 //    least `min_cameras` views are there (partial; the missing ids go into
 //    ViewSet.missing_camera_ids), or
 //  - earlier, when more than `max_frames_in_flight` frames are open and it is
 //    the oldest (same rule: partial if enough views, else dropped).
-// Otherwise it is dropped. Views that arrive for a frame already emitted or
+// Frames settled or at their deadline with fewer than `min_cameras` views are
+// dropped. Views that arrive for a frame already emitted or
 // dropped are late; a second view of a camera for an open frame is a
 // duplicate; undecodable, wrong-version, invalid or unknown-camera messages
 // are bad. All of these are counted (and logged at debug level) and never
@@ -75,6 +81,7 @@ struct AssemblerSummary {
   uint64_t duplicates = 0;      // second view of a camera for an open frame
   uint64_t missing_views = 0;   // sum of missing cameras over emitted partial frames
   uint64_t restarts = 0;        // frame-id restarts detected
+  uint64_t settled = 0;         // closed before the deadline: the missing cameras said they dropped the frame
   // Bad messages, by cause.
   uint64_t corrupt = 0;         // bytes that do not parse
   uint64_t schema_mismatch = 0; // wrong schema_version
@@ -120,9 +127,17 @@ class Assembler {
     int64_t first_ns = 0;
     int64_t deadline_ns = 0;
     std::vector<std::optional<v1::SilhouetteFrame>> views;  // by expected index
+    std::vector<bool> given_up;  // by expected index: the camera dropped this frame
     size_t count = 0;
   };
+  // What the assembler knows of each expected camera's stream.
+  struct CameraStream {
+    bool seen = false;
+    uint64_t last_frame_id = 0;  // of its newest view
+  };
   Status AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vector<v1::ViewSet>* out);
+  bool Settled(const OpenFrame& f) const;
+  void CloseSettled(int64_t now_ns, std::vector<v1::ViewSet>* out);
   void Close(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted, std::vector<v1::ViewSet>* out);
   void Remember(uint64_t frame_id);
   bool IsFinished(uint64_t frame_id) const;
@@ -135,6 +150,7 @@ class Assembler {
   std::unordered_set<uint64_t> finished_;
   std::optional<uint64_t> newest_finished_;
   std::optional<uint64_t> forgotten_max_;             // largest id dropped from the history
+  std::vector<CameraStream> streams_;                 // by expected index
   double assembly_ms_sum_ = 0;
   AssemblerSummary summary_;
 };

@@ -73,7 +73,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   const YAML::Node& s = config.recon;
   HC_RETURN_IF_ERROR(CheckKeys(s, {"workers", "min_cameras", "deadline_ms", "max_frames_in_flight", "reorder_window",
                                    "max_wait_ms", "worker_queue", "push_hwm", "calibration", "summary_interval_s",
-                                   "epvh_parallel"},
+                                   "epvh_parallel", "adaptive_wait"},
                                where));
   for (const auto& c : config.cameras) o.assembler.expected_camera_ids.push_back(c.id);
   o.assembler.deadline_ns = MsToNs(1.5 * 1000.0 / config.frame_rate);
@@ -94,6 +94,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "calibration", where, &o.calibration));
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
+  HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_wait", where, &o.sequencer.adaptive_wait));
   // Negative counts would wrap in size_t: reject them by name.
   for (auto [key, v] : {std::pair{"min_cameras", min_cameras}, std::pair{"max_frames_in_flight", in_flight},
                         std::pair{"reorder_window", window}, std::pair{"worker_queue", queue}}) {
@@ -106,6 +107,9 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   o.assembler.max_frames_in_flight = static_cast<size_t>(in_flight);
   o.sequencer.reorder_window = static_cast<size_t>(window);
   o.sequencer.max_wait_ns = MsToNs(max_wait_ms);
+  // A partial frame leaves the assembler up to its deadline after a complete
+  // successor: the sequencer waits that long more for a missing predecessor.
+  o.sequencer.wait_slack_ns = o.assembler.deadline_ns;
   o.worker_queue = static_cast<size_t>(queue);
   if (Status st = o.Validate(); !st.ok()) return st.WithContext(where);
   return o;

@@ -51,7 +51,8 @@ namespace hullcast::recon {
 //     deadline_ms: 60          # default 1.5 frame periods of frame_rate
 //     max_frames_in_flight: 8
 //     reorder_window: 8
-//     max_wait_ms: 250         # sequencer wait for a missing frame
+//     max_wait_ms: 250         # longest sequencer wait for a missing frame
+//     adaptive_wait: true      # wait deadline + ~2x the recent worker-pool time instead (sequencer.h)
 //     worker_queue: 2          # ViewSets a busy worker keeps (newest)
 //     push_hwm: 2              # assembler → worker pipe high-water mark
 //     calibration: ""          # studio calibration file; default: the top-level `calibration`

@@ -12,6 +12,10 @@ namespace hullcast::recon {
 Status SequencerOptions::Validate() const {
   if (reorder_window == 0) return InvalidArgumentError("sequencer: reorder_window must be at least 1");
   if (max_wait_ns < 0) return InvalidArgumentError("sequencer: max_wait must not be negative");
+  if (adaptive_wait && (!(wait_factor > 0) || min_wait_ns < 0 || wait_slack_ns < 0 || span_window == 0)) {
+    return InvalidArgumentError(
+        "sequencer: adaptive wait needs wait_factor > 0, min_wait >= 0, wait_slack >= 0, span_window >= 1");
+  }
   if (restart_gap == 0) return InvalidArgumentError("sequencer: restart_gap must be at least 1");
   return Status::Ok();
 }
@@ -20,7 +24,8 @@ std::string SequencerSummary::ToString() const {
   std::ostringstream s;
   s << "received " << received << ", published " << published << " (partial " << partial << ", not closed "
     << not_closed << "), late " << late << ", duplicates " << duplicates << ", gaps " << gaps << ", bad " << bad
-    << ", held " << held << ", restarts " << restarts << ", hold ms mean " << hold_ms_mean << " max " << hold_ms_max;
+    << ", held " << held << ", restarts " << restarts << ", hold ms mean " << hold_ms_mean << " max " << hold_ms_max
+    << ", wait ms " << wait_ms;
   return s.str();
 }
 
@@ -43,8 +48,24 @@ Status Sequencer::AddMessage(std::string_view payload, int64_t now_ns, std::vect
   return Status::Ok();
 }
 
+int64_t Sequencer::WaitNs() const {
+  if (!options_.adaptive_wait || spans_.empty()) return options_.max_wait_ns;
+  const int64_t longest = *std::max_element(spans_.begin(), spans_.end());
+  const auto wait = options_.wait_slack_ns + static_cast<int64_t>(options_.wait_factor * static_cast<double>(longest));
+  return std::clamp<int64_t>(wait, std::min(options_.min_wait_ns, options_.max_wait_ns), options_.max_wait_ns);
+}
+
+void Sequencer::NoteSpan(const v1::MeshFrame& frame) {
+  const int64_t assembled = frame.times().assembled_wall_ns(), end = frame.times().recon_end_wall_ns();
+  if (assembled <= 0 || end < assembled) return;
+  spans_.push_back(end - assembled);
+  while (spans_.size() > options_.span_window) spans_.pop_front();
+  summary_.wait_ms = WaitNs() * 1e-6;
+}
+
 void Sequencer::Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
   ++summary_.received;
+  NoteSpan(frame);
   const uint64_t id = frame.frame_id();
   if (last_ && id + options_.restart_gap < *last_) {
     ++summary_.restarts;
@@ -94,7 +115,7 @@ void Sequencer::Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
     const auto& [id, head] = *held_.begin();
     const bool successor = last_ && id == *last_ + 1;
     const bool window_full = held_.size() > options_.reorder_window;
-    const bool waited = now_ns - head.arrived_ns >= options_.max_wait_ns;
+    const bool waited = now_ns - head.arrived_ns >= WaitNs();
     if (!successor && !window_full && !waited) break;
     Release(now_ns, out);
   }
@@ -104,7 +125,7 @@ void Sequencer::Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
 std::optional<int64_t> Sequencer::NextDeadline() const {
   if (held_.empty()) return std::nullopt;
   // Only the head's wait matters: everything behind it is released after it.
-  return held_.begin()->second.arrived_ns + options_.max_wait_ns;
+  return held_.begin()->second.arrived_ns + WaitNs();
 }
 
 void Sequencer::Flush(int64_t now_ns, std::vector<v1::MeshFrame>* out) {

@@ -8,14 +8,26 @@
 //  - at once when it is the successor of the last published frame;
 //  - otherwise (a gap: the frame in between is still being built, or was
 //    dropped by the assembler or lost with a worker) when more than
-//    `reorder_window` frames are held, or when the head has waited
-//    `max_wait_ns` since it arrived. The skipped ids are counted as gaps.
+//    `reorder_window` frames are held, or when the head has waited long
+//    enough since it arrived (below). The skipped ids are counted as gaps.
+// How long the head waits for a missing predecessor: `max_wait_ns`, or with
+// `adaptive_wait` (default) `wait_slack_ns` plus `wait_factor` times the
+// longest time a recent frame spent in the worker pool (times.recon_end −
+// times.assembled, last `span_window` frames that carry both), clamped to
+// [min_wait_ns, max_wait_ns]. The slack is the assembler's deadline (set so by
+// ReconOptions): a partial predecessor leaves the assembler up to that long
+// after a complete successor; past it, a predecessor still missing was built
+// slower than its successor by more than the worker pool takes, or never
+// built (dropped by the assembler, a full queue, a worker error) — and such a
+// frame would otherwise hold every later one for max_wait_ns, which is what
+// the p99 of the live stream was made of.
 // A frame whose id is not above the last published one arrives too late: it
 // is dropped and counted (publishing it would break the order). Pure logic;
 // time is passed in, sockets live in recon_daemon.h.
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <optional>
@@ -36,6 +48,11 @@ struct SequencerOptions {
   // 250 ms: several EPVH times (a few to tens of ms per frame), short enough
   // for live display.
   int64_t max_wait_ns = 250'000'000;
+  bool adaptive_wait = true;
+  int64_t wait_slack_ns = 60'000'000;
+  double wait_factor = 2.0;
+  int64_t min_wait_ns = 5'000'000;
+  size_t span_window = 32;
   // A frame id this far below the last published one means the cameras
   // restarted their trigger count: the sequence restarts instead of dropping
   // every new frame as late.
@@ -53,6 +70,7 @@ struct SequencerSummary {
   uint64_t bad = 0;          // payloads that did not parse or validate
   uint64_t partial = 0;      // published frames built from a partial ViewSet
   uint64_t not_closed = 0;   // published frames whose mesh was not closed or not manifold
+  double wait_ms = 0;        // current wait for a missing predecessor
   size_t held = 0;           // frames in the window now
   double hold_ms_mean = 0;   // time frames spent in the window
   double hold_ms_max = 0;
@@ -77,6 +95,8 @@ class Sequencer {
   void Flush(int64_t now_ns, std::vector<v1::MeshFrame>* out);
 
   std::optional<uint64_t> last_published() const { return last_; }
+  // How long the head now waits for a missing predecessor (see the top).
+  int64_t WaitNs() const;
   const SequencerSummary& summary() const { return summary_; }
 
  private:
@@ -88,7 +108,10 @@ class Sequencer {
 
   SequencerOptions options_;
   std::function<int64_t()> wall_clock_;
+  void NoteSpan(const v1::MeshFrame& frame);
+
   std::map<uint64_t, Held> held_;
+  std::deque<int64_t> spans_;  // recent recon_end − assembled, ns
   std::optional<uint64_t> last_;
   double hold_ms_sum_ = 0;
   SequencerSummary summary_;

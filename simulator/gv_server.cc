@@ -19,6 +19,7 @@
 
 #include "core/clock.h"
 #include "core/log.h"
+#include "simulator/gv_device.h"
 
 namespace hullcast::sim {
 namespace {
@@ -146,7 +147,9 @@ class CameraServer;
 // What the fill callback of one device (one ArvGvFakeCamera lifetime) needs.
 struct DeviceContext {
   CameraServer* server = nullptr;
-  ArvGvFakeCamera* gv = nullptr;
+  // Exactly one of these serves the registers of `fake` on the wire.
+  std::unique_ptr<GvDevice> device;  // ServeOptions::device "hullcast" (event-driven)
+  ArvGvFakeCamera* gv = nullptr;     // "aravis": Aravis' own device thread
   ArvFakeCamera* fake = nullptr;
   int generation = 0;
   bool dropping = false;        // gvsp-lost-ratio currently 1
@@ -186,18 +189,29 @@ class CameraServer {
   Status Create(const std::vector<uint8_t>* restore) {
     std::lock_guard<std::mutex> lock(device_mu_);
     if (ctx_ != nullptr) return Status::Ok();
-    ArvGvFakeCamera* gv = arv_gv_fake_camera_new_full(spec_.address.c_str(), spec_.serial.c_str(), nullptr);
-    if (gv == nullptr) return InternalError(spec_.id + ": arv_gv_fake_camera_new_full failed");
-    if (!arv_gv_fake_camera_is_running(gv)) {
-      g_object_unref(gv);
-      return UnavailableError(spec_.id + ": the GigE Vision fake camera could not bind to " + spec_.address +
-                              " (another process serving it, or the address is not on an interface: "
-                              "run deploy/loopback-aliases as root)");
-    }
+    const std::string bind_hint = " (another process serving it, or the address is not on an interface: "
+                                  "run deploy/loopback-aliases as root)";
     auto ctx = std::make_unique<DeviceContext>();
     ctx->server = this;
-    ctx->gv = gv;
-    ctx->fake = arv_gv_fake_camera_get_fake_camera(gv);
+    if (shared_.options->device == "aravis") {
+      ArvGvFakeCamera* gv = arv_gv_fake_camera_new_full(spec_.address.c_str(), spec_.serial.c_str(), nullptr);
+      if (gv == nullptr) return InternalError(spec_.id + ": arv_gv_fake_camera_new_full failed");
+      if (!arv_gv_fake_camera_is_running(gv)) {
+        g_object_unref(gv);
+        return UnavailableError(spec_.id + ": the GigE Vision fake camera could not bind to " + spec_.address +
+                                bind_hint);
+      }
+      ctx->gv = gv;
+      ctx->fake = arv_gv_fake_camera_get_fake_camera(gv);
+    } else {
+      auto device = GvDevice::Start(spec_.address, spec_.serial);
+      if (!device.ok()) {
+        return UnavailableError(spec_.id + ": the GigE Vision device could not start on " + spec_.address + ": " +
+                                device.status().message() + bind_hint);
+      }
+      ctx->device = std::move(device).value();
+      ctx->fake = ctx->device->fake();
+    }
     ctx->generation = generation_;
     if (restore != nullptr && last_frame_id_.load() != 0) {
       ctx->continue_ids = true;
@@ -205,7 +219,7 @@ class CameraServer {
     }
     // Callback first: with restored registers the device may stream at once.
     arv_fake_camera_set_fill_pattern(ctx->fake, &FillThunk, ctx.get());
-    arv_fake_camera_set_trigger_frequency(ctx->fake, shared_.options->trigger_poll_hz);
+    if (ctx->gv != nullptr) arv_fake_camera_set_trigger_frequency(ctx->fake, shared_.options->trigger_poll_hz);
     if (restore != nullptr) {
       arv_fake_camera_write_memory(ctx->fake, 0, static_cast<guint32>(restore->size()), restore->data());
     } else {
@@ -237,7 +251,8 @@ class CameraServer {
         arv_fake_camera_read_memory(ctx->fake, 0, ARV_FAKE_CAMERA_MEMORY_SIZE, snapshot->data());
       }
       // Joins the device thread (which may be inside Fill; Fill never takes device_mu_).
-      g_object_unref(ctx->gv);
+      if (ctx->gv != nullptr) g_object_unref(ctx->gv);
+      ctx->device.reset();
     }
     std::lock_guard<std::mutex> lock(line0_mu_);
     if (pending_pulse_ >= 0 && snapshot != nullptr) {
@@ -297,6 +312,7 @@ class CameraServer {
     pending_pulse_ = pulse;
     arv_fake_camera_write_register(fake, kRegTriggerSource, kTriggerSourceSoftware);
     arv_fake_camera_write_register(fake, kRegTriggerSoftware, 1);
+    if (ctx_->device) ctx_->device->Wake();  // exposure now, not at the next grid point
   }
 
   // On the device's thread, for every frame it sends.
@@ -335,7 +351,9 @@ class CameraServer {
     // Drop fault: every packet of this frame is lost on the wire (the device's own
     // GVSP loss ratio, set for exactly this frame: the packets go out after we return).
     e.dropped = shared_.plan.DropsFrame(index_, e.trigger_index);
-    if (e.dropped != ctx->dropping) {
+    if (ctx->device) {
+      ctx->device->SetDropping(e.dropped);  // for this frame only
+    } else if (e.dropped != ctx->dropping) {
       g_object_set(ctx->gv, "gvsp-lost-ratio", e.dropped ? 1.0 : 0.0, nullptr);
       ctx->dropping = e.dropped;
     }
@@ -415,6 +433,9 @@ void FillThunk(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat f
 // ---------------------------------------------------------------------------
 
 Status ServeOptions::Validate(int num_cameras) const {
+  if (device != "hullcast" && device != "aravis") {
+    return InvalidArgumentError("serve.device: '" + device + "' is not hullcast or aravis");
+  }
   if (!(trigger_poll_hz > 0 && trigger_poll_hz <= 5000)) {
     return InvalidArgumentError("serve.trigger_poll_hz: " + std::to_string(trigger_poll_hz) + " is not in (0, 5000]");
   }
@@ -465,7 +486,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
     if (!serve.IsMap()) return InvalidArgumentError(where + ": expected a map");
     static const std::set<std::string> known = {"first_address", "serial_prefix", "pixel_format", "line0_rate_hz",
                                                 "trigger_poll_hz", "first_frame", "prefetch", "config_out", "packet_size",
-                                                "trigger_log"};
+                                                "trigger_log", "device"};
     for (const auto& kv : serve) {
       const std::string key = kv.first.as<std::string>();
       if (!known.count(key)) return InvalidArgumentError(where + ": unknown key '" + key + "'");
@@ -481,6 +502,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
         else if (key == "packet_size") o.packet_size = kv.second.as<int>();
         else if (key == "config_out") o.config_out = kv.second.as<std::string>();
         else if (key == "trigger_log") o.trigger_log = kv.second.as<std::string>();
+        else if (key == "device") o.device = kv.second.as<std::string>();
       } catch (const YAML::Exception&) {
         return InvalidArgumentError(where + "." + key + ": cannot read '" + kv.second.Scalar() + "'");
       }

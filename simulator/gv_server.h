@@ -1,9 +1,12 @@
 // Hardware in the loop (issue 3, DESIGN.md §7): every simulated camera is served
-// as a GigE Vision device by Aravis' GV fake camera (arv_gv_fake_camera_new_full)
-// on its own loopback address (127.0.0.2, .3, …; deploy/loopback-aliases adds
-// them to `lo`), with a stable serial number ("HC-SIM-00"…). A receiver — the
-// capture daemon, arv-viewer, arv-camera-test — reaches it through exactly the
-// GVCP/GVSP code path of a real camera.
+// as a GigE Vision device on its own loopback address (127.0.0.2, .3, …;
+// deploy/loopback-aliases adds them to `lo`), with a stable serial number
+// ("HC-SIM-00"…). A receiver — the capture daemon, arv-viewer, arv-camera-test —
+// reaches it through exactly the GVCP/GVSP code path of a real camera. The
+// registers, GenICam XML and image fill are Aravis' ArvFakeCamera; the device on
+// the wire is Aravis' ArvGvFakeCamera by default (ServeOptions::device "aravis",
+// with the limits listed below) or ours ("hullcast", simulator/gv_device.h:
+// event-driven, a software trigger starts the exposure at once, no polling).
 //
 // What a camera shows: the fake camera calls our fill-pattern callback for every
 // frame it sends; the callback maps the trigger it answered to a scene frame
@@ -17,24 +20,30 @@
 // ServeOptions::trigger_log), keyed by the GVSP frame id the receiver sees.
 //
 // Known limits of Aravis 0.8.26's fake camera and what we do about them:
-//  - It checks its trigger register on a fixed time grid (1 / trigger frequency,
-//    25 Hz by default) and holds only one pending software trigger; we raise the
-//    grid to ServeOptions::trigger_poll_hz. A receiver must wait for frame n
-//    before it fires trigger n + 1 (a real camera also ignores triggers while busy).
+//  - (device "aravis" only) It checks its trigger register on a fixed time grid
+//    (1 / trigger frequency, 25 Hz by default) and busy-polls the last
+//    sub-millisecond of each grid period; we raise the grid to
+//    ServeOptions::trigger_poll_hz. The "hullcast" device reacts to the trigger
+//    write itself and sleeps otherwise (gv_device.h).
+//  - ("aravis") Its register holds only one pending software trigger: a
+//    receiver must wait for frame n before it fires trigger n + 1 (a real camera
+//    also ignores triggers while busy). "hullcast" answers every TriggerSoftware
+//    command with one frame, also those that arrive while it is busy.
 //  - It has no trigger input line: with TriggerSource = Line0 it sends nothing.
 //    Our sync generator emulates the line: on a pulse it briefly sets the device's
 //    TriggerSource register to Software and fires TriggerSoftware; the fill
 //    callback (on the device's own thread, which also serves GVCP) restores Line0.
-//    A receiver reading TriggerSource during that window (≤ one grid period) sees
-//    "Software".
+//    A receiver reading TriggerSource during that window (the "hullcast" device
+//    is woken at once, "aravis" takes up to one grid period) sees "Software".
 //  - Inside the callback arv_buffer_get_data reports size 0 (the received size),
 //    so the buffer's capacity is tracked from the payload at stream start.
 //  - Frame ids start near 65400 and wrap 65535 → 1 (GVSP 16-bit block ids). A
 //    receiver drops frames whose id goes backwards, so after a link outage the
 //    new device continues the old id sequence (arv_buffer_set_frame_id in the
 //    callback); after a power cycle ids restart, as on a rebooted camera.
-//  - Until it has sent its first frame after AcquisitionStart the device looks at
-//    its registers only every 100 ms, so the first trigger can take that long.
+//  - ("aravis" only) Until it has sent its first frame after AcquisitionStart the
+//    device looks at its registers only every 100 ms, so the first trigger can
+//    take that long.
 //  - With 1400-byte packets (its default) whole 640×480 RGB8 frames missed
 //    Aravis' frame retention on this loaded 2-core machine; the power-on packet
 //    size is ServeOptions::packet_size (8192).
@@ -78,8 +87,17 @@ struct ServeOptions {
   // Studio sync generator on Line0: pulses per second (0 = off). Default: the
   // studio frame rate.
   double line0_rate_hz = 25.0;
-  // How often each fake camera looks at its trigger register: the latency of a
-  // software trigger is at most 1 / trigger_poll_hz (fake camera default 25 Hz).
+  // Who serves the registers on the wire: "aravis" (ArvGvFakeCamera's device
+  // thread, which polls its trigger on a time grid) or "hullcast"
+  // (simulator/gv_device.h, event-driven: a trigger is answered at once, no
+  // polling). "aravis" stays the default for now: with "hullcast" the
+  // capture_sim integration test (8 cameras, software trigger at 25 Hz) loses
+  // and mislabels frames on this loaded machine in some runs, cause not found
+  // yet (the device alone keeps up: tests/unit/simulator/gv_device_test.cc).
+  std::string device = "aravis";
+  // "aravis" device only: how often it looks at its trigger register; the
+  // latency of a software trigger is at most 1 / trigger_poll_hz (fake camera
+  // default 25 Hz), and each look busy-polls up to 1 ms.
   double trigger_poll_hz = 200.0;
   // Power-on GevSCPSPacketSize (bytes per GVSP packet, headers included); the
   // receiver may change it. Jumbo-frame size, as GigE Vision rooms run: loopback's

@@ -300,3 +300,44 @@ TEST(Assembler, PartialViewMarksTheSetPartialButCountsAsComplete) {
 
 }  // namespace
 }  // namespace hullcast::recon
+
+namespace hullcast::recon {
+namespace {
+
+// A camera whose next view says it dropped frames settles the frames it left
+// out at once: no wait for the deadline.
+TEST(Assembler, ViewThatDroppedFramesSettlesTheFramesItLeftOut) {
+  Assembler a(Options(3, 2));
+  std::vector<v1::ViewSet> out;
+  ASSERT_TRUE(a.AddView(View("cam02", 4), 0, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam00", 4), 0, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 4), 0, &out).ok());
+  ASSERT_EQ(out.size(), 1u);  // complete
+  ASSERT_TRUE(a.AddView(View("cam00", 5), 40 * kMs, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 5), 41 * kMs, &out).ok());
+  EXPECT_EQ(out.size(), 1u);  // frame 5 waits for cam02
+  v1::SilhouetteFrame next = View("cam02", 6);
+  next.set_dropped_before(1);
+  ASSERT_TRUE(a.AddView(next, 80 * kMs, &out).ok());
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[1].frame_id(), 5u);
+  EXPECT_TRUE(out[1].partial());
+  ASSERT_EQ(out[1].missing_camera_ids_size(), 1);
+  EXPECT_EQ(out[1].missing_camera_ids(0), "cam02");
+  EXPECT_EQ(a.summary().settled, 1u);
+  EXPECT_EQ(a.summary().in_flight, 1u);  // frame 6 is open
+}
+
+// Without dropped_before a later view says nothing about an earlier frame
+// (views of one camera may be reordered): that frame still waits.
+TEST(Assembler, LaterViewWithoutDropsDoesNotSettle) {
+  Assembler a(Options(2, 1));
+  std::vector<v1::ViewSet> out;
+  ASSERT_TRUE(a.AddView(View("cam00", 1), 0, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 2), 1 * kMs, &out).ok());
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(a.summary().settled, 0u);
+}
+
+}  // namespace
+}  // namespace hullcast::recon

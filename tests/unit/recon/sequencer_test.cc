@@ -186,3 +186,60 @@ TEST(Sequencer, RestartOfTheTriggerCount) {
 
 }  // namespace
 }  // namespace hullcast::recon
+
+namespace hullcast::recon {
+namespace {
+
+v1::MeshFrame TimedMesh(uint64_t id, int64_t assembled_ms, int64_t recon_end_ms) {
+  v1::MeshFrame m = Mesh(id);
+  m.mutable_times()->set_assembled_wall_ns(assembled_ms * kMs);
+  m.mutable_times()->set_recon_end_wall_ns(recon_end_ms * kMs);
+  return m;
+}
+
+// With frame times, a missing predecessor is waited for about twice the
+// longest recent worker-pool time, not max_wait.
+TEST(Sequencer, AdaptiveWaitFollowsTheWorkerPoolTime) {
+  SequencerOptions o = Options(8, 250);
+  o.wait_factor = 2.0;
+  o.min_wait_ns = 5 * kMs;
+  o.wait_slack_ns = 0;
+  Sequencer s(o);
+  std::vector<v1::MeshFrame> out;
+  EXPECT_EQ(s.WaitNs(), 250 * kMs);  // nothing known yet
+  s.Add(TimedMesh(1, 2, 10), 10 * kMs, &out);
+  EXPECT_EQ(s.WaitNs(), 16 * kMs);
+  s.Poll(26 * kMs, &out);  // the first frame waited 16 ms for an earlier one
+  ASSERT_THAT(Ids(out), ElementsAre(1u));
+  // Frame 2 never comes (dropped upstream); frame 3 is released 16 ms after it arrived.
+  s.Add(TimedMesh(3, 80, 86), 90 * kMs, &out);
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(106 * kMs));
+  s.Poll(105 * kMs, &out);
+  EXPECT_EQ(out.size(), 1u);
+  s.Poll(106 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 3u));
+  EXPECT_EQ(s.summary().gaps, 1u);
+  // A predecessor that is merely slower than its successor is still waited for.
+  s.Add(TimedMesh(5, 160, 165), 170 * kMs, &out);
+  s.Add(TimedMesh(4, 120, 171), 172 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 3u, 4u, 5u));
+  // The floor and the ceiling hold.
+  o.min_wait_ns = 5 * kMs;
+  Sequencer fast(o);
+  fast.Add(TimedMesh(1, 1, 2), 0, &out);
+  EXPECT_EQ(fast.WaitNs(), 5 * kMs);
+  Sequencer slow(o);
+  slow.Add(TimedMesh(1, 1, 401), 0, &out);
+  EXPECT_EQ(slow.WaitNs(), 250 * kMs);
+  o.wait_slack_ns = 60 * kMs;  // the assembler's deadline
+  Sequencer slack(o);
+  slack.Add(TimedMesh(1, 2, 10), 0, &out);
+  EXPECT_EQ(slack.WaitNs(), 76 * kMs);
+  o.adaptive_wait = false;
+  Sequencer fixed(o);
+  fixed.Add(TimedMesh(1, 2, 10), 0, &out);
+  EXPECT_EQ(fixed.WaitNs(), 250 * kMs);
+}
+
+}  // namespace
+}  // namespace hullcast::recon

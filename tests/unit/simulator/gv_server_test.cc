@@ -143,3 +143,27 @@ TEST(CheckInterfaceAddresses, ReportsMissingAddressesAndTheFix) {
 
 }  // namespace
 }  // namespace hullcast::sim
+
+namespace hullcast::sim {
+namespace {
+
+TEST(ServeOptions, DeviceIsAravisOrHullcast) {
+  ServeOptions o;
+  EXPECT_EQ(o.device, "aravis");
+  o.device = "hullcast";
+  EXPECT_TRUE(o.Validate(8).ok());
+  o.device = "gige";
+  EXPECT_THAT(o.Validate().message(), HasSubstr("serve.device"));
+  YAML::Node root = YAML::Load(DefaultStudioYaml());
+  root["sim"]["serve"]["device"] = "hullcast";
+  YAML::Emitter e;
+  e << root;
+  auto parsed = ParseStudioConfig(e.c_str(), "room.yaml");
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  auto from = ServeOptions::FromConfig(*parsed);
+  ASSERT_TRUE(from.ok()) << from.status().ToString();
+  EXPECT_EQ(from->device, "hullcast");
+}
+
+}  // namespace
+}  // namespace hullcast::sim
