@@ -32,7 +32,7 @@
 //
 // Usage: latency_bench [--frames N] [--warmup N] [--width W --height H]
 //                      [--without-track] [--port-base P] [--first-address A]
-//                      [--timeout S] [--hullcast PATH]
+//                      [--timeout S] [--hullcast PATH] [--device aravis|hullcast]
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -79,6 +79,7 @@ struct Args {
   int first_address = 40;  // 127.0.0.<first_address + i>
   double timeout_s = 180;
   std::string hullcast;  // executable; default: this build's app/hullcast
+  std::string device = "aravis";  // sim.serve.device: aravis | hullcast (simulator/gv_device.h)
 };
 
 bool ParseArgs(int argc, char** argv, Args* a) {
@@ -99,6 +100,7 @@ bool ParseArgs(int argc, char** argv, Args* a) {
     else if (k == "--first-address") ok = next(&a->first_address);
     else if (k == "--timeout") ok = next(&a->timeout_s);
     else if (k == "--hullcast") ok = next(&a->hullcast);
+    else if (k == "--device") ok = next(&a->device);
     else if (k == "--without-track") a->track = false;
     else ok = false;
     if (!ok) {
@@ -127,7 +129,8 @@ std::string RoomYaml(const Args& a, const fs::path& dir) {
       << ", serial: " << serial << "}\n";
   }
   y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: " << a.width << ", height: " << a.height
-    << ", frame_rate: 25, empty_frames: 50, serve: {trigger_log: '" << (dir / "triggers.jsonl").string() << "'}}\n";
+    << ", frame_rate: 25, empty_frames: 50, serve: {device: " << a.device << ", trigger_log: '"
+    << (dir / "triggers.jsonl").string() << "'}}\n";
   // frame_id_origin wall: room frame n is triggered at wall time n * 40 ms.
   y << "capture: {learn_frames: 20, frame_id_origin: wall, background_dir: '" << (dir / "backgrounds").string()
     << "', background: {mode: combined}}\n";
@@ -366,8 +369,9 @@ int main(int argc, char** argv) {
   const std::string config = (dir / "room.yaml").string();
   std::ofstream(config) << RoomYaml(a, dir);
   const std::string log = (dir / "studio.log").string();
-  std::printf("latency bench: 8 cameras %dx%d at 25 fps, %d measured mesh frames after %d warm-up; track %s\n",
-              a.width, a.height, a.frames, a.warmup, a.track ? "on" : "off");
+  std::printf("latency bench: 8 cameras %dx%d at 25 fps, %d measured mesh frames after %d warm-up; track %s; "
+              "GigE Vision device %s\n",
+              a.width, a.height, a.frames, a.warmup, a.track ? "on" : "off", a.device.c_str());
   std::printf("  config %s, studio log %s\n  load average before: %s\n", config.c_str(), log.c_str(),
               LoadAverage().c_str());
   std::fflush(stdout);
