@@ -17,15 +17,7 @@ constexpr const char* kMeshTopic = "mesh";
 Status CheckKeys(const YAML::Node& section, const std::set<std::string>& known, const std::string& where) {
   if (!section.IsDefined() || section.IsNull()) return Status::Ok();
   if (!section.IsMap()) return InvalidArgumentError(where + ": expected a map");
-  for (const auto& kv : section) {
-    const std::string key = kv.first.as<std::string>();
-    if (!known.count(key)) {
-      std::string list;
-      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      return InvalidArgumentError(where + ": unknown key '" + key + "' (known: " + list + ")");
-    }
-  }
-  return Status::Ok();
+  return CheckKnownKeys(section, known, where);
 }
 
 int64_t MsToNs(double ms) { return static_cast<int64_t>(std::llround(ms * 1e6)); }
@@ -71,10 +63,11 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   ReconOptions o;
   const std::string where = config.source + ": recon";
   const YAML::Node& s = config.recon;
-  HC_RETURN_IF_ERROR(CheckKeys(s, {"workers", "min_cameras", "deadline_ms", "max_frames_in_flight", "reorder_window",
-                                   "max_wait_ms", "worker_queue", "push_hwm", "calibration", "summary_interval_s",
-                                   "epvh_parallel", "adaptive_wait"},
-                               where));
+  std::set<std::string> keys = {"workers", "min_cameras", "deadline_ms", "max_frames_in_flight", "reorder_window",
+                                 "max_wait_ms", "worker_queue", "push_hwm", "calibration", "summary_interval_s",
+                                 "epvh_parallel", "adaptive_wait"};
+  keys.insert(WorkerOptions::ConfigKeys().begin(), WorkerOptions::ConfigKeys().end());
+  HC_RETURN_IF_ERROR(CheckKeys(s, keys, where));
   for (const auto& c : config.cameras) o.assembler.expected_camera_ids.push_back(c.id);
   o.assembler.deadline_ns = MsToNs(1.5 * 1000.0 / config.frame_rate);
   int min_cameras = static_cast<int>(o.assembler.min_cameras);
@@ -95,6 +88,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
   HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_wait", where, &o.sequencer.adaptive_wait));
+  if (s.IsDefined() && s.IsMap()) HC_RETURN_IF_ERROR(o.worker.ReadConfig(s, where));  // colour, encoding, draco_*
   // Negative counts would wrap in size_t: reject them by name.
   for (auto [key, v] : {std::pair{"min_cameras", min_cameras}, std::pair{"max_frames_in_flight", in_flight},
                         std::pair{"reorder_window", window}, std::pair{"worker_queue", queue}}) {

@@ -58,6 +58,7 @@ namespace hullcast::recon {
 //     calibration: ""          # studio calibration file; default: the top-level `calibration`
 //     summary_interval_s: 10   # period of the summary log lines (0 = none)
 //     epvh_parallel: true      # oneTBB inside a frame
+//     colour, encoding, draco_position_bits, draco_speed: the worker's keys (recon/worker.h)
 struct ReconOptions {
   int workers = 2;
   AssemblerOptions assembler;

@@ -50,6 +50,22 @@ TEST(ReconOptions, SectionKeysAreRead) {
   EXPECT_FALSE(o->worker.epvh.parallel);
 }
 
+// The live worker's keys live in the same recon: section.
+TEST(ReconOptions, WorkerKeysAreRead) {
+  auto o = ReconOptions::FromConfig(WithRecon(
+      "recon:\n  colour: false\n  encoding: draco\n  draco_position_bits: 12\n  draco_speed: 5\n"));
+  ASSERT_TRUE(o.ok()) << o.status().ToString();
+  EXPECT_FALSE(o->worker.colour);
+  EXPECT_EQ(o->worker.encoding, v1::GEOMETRY_ENCODING_DRACO);
+  auto defaults = ReconOptions::FromConfig(WithRecon("recon: {}\n"));
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_TRUE(defaults->worker.colour);
+  EXPECT_EQ(defaults->worker.encoding, v1::GEOMETRY_ENCODING_RAW);
+  auto bad = ReconOptions::FromConfig(WithRecon("recon:\n  encoding: zip\n"));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_THAT(bad.status().message(), HasSubstr("encoding"));
+}
+
 TEST(ReconOptions, ErrorsNameTheKey) {
   auto unknown = ReconOptions::FromConfig(WithRecon("recon:\n  wrokers: 2\n"));
   ASSERT_FALSE(unknown.ok());
