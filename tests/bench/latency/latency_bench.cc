@@ -64,6 +64,7 @@
 #include "proto/messages.h"
 #include "server/monitor.h"
 #include "server/ws_frame.h"
+#include "tests/e2e/e2e_room.h"
 
 using namespace hullcast;
 namespace fs = std::filesystem;
@@ -137,20 +138,8 @@ std::string RoomYaml(const Args& a, const fs::path& dir) {
   return y.str();
 }
 
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::freopen(log_path.c_str(), "w", stdout);
-    (void)f;
-    dup2(STDOUT_FILENO, STDERR_FILENO);
-    std::vector<char*> argv;
-    for (const auto& s : args) argv.push_back(const_cast<char*>(s.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
+// The studio runs as its own process tree, started like the e2e tests start it.
+using e2e::Spawn;
 
 // --- what the clients saw ----------------------------------------------------------
 
