@@ -23,6 +23,7 @@
 #include <regex>
 
 #include "app/command.h"
+#include "app/room.h"
 #include "app/supervisor.h"
 #include "capture/capture_daemon.h"
 #include "core/clock.h"
@@ -77,7 +78,7 @@ int RunStudio(const StudioArgs& a, const CommandContext& ctx) {
     std::cout << in.rdbuf();
     return in ? 0 : 2;
   }
-  auto config = LoadStudioConfig(path);
+  auto config = LoadRoomConfig(path);  // its own mesh SUB (--frames) speaks CURVE in a keyed room
   if (!config.ok()) {
     std::cerr << "hullcast studio: " << config.status().ToString() << "\n";
     return 2;
