@@ -192,8 +192,9 @@ TEST(ServeCli, ControlApiChecksTheTokenOverARealSocket) {
     auto reply = transport::ReceiveFrames(dealer.value(), Deadline(std::chrono::seconds(10)));
     v1::ControlReply r;
     EXPECT_TRUE(reply.ok()) << "no reply";
-    if (reply.ok() && reply->size() == 1)
+    if (reply.ok() && reply->size() == 1) {
       EXPECT_TRUE(r.ParseFromArray(reply->front().data(), static_cast<int>(reply->front().size())));
+    }
     return r;
   };
   auto call = [&](v1::ControlRequest req, const std::string& token) {
