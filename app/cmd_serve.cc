@@ -116,6 +116,8 @@ int RunServe(const ServeArgs& a, const CommandContext& ctx) {
       }
     }
   }
+  // The gateway and control threads do the work; this one only watches for
+  // SIGINT/SIGTERM, whose handler sets g_stop (checked every 100 ms).
   while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   gw.Stop();
   control_client.reset();

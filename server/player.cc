@@ -97,6 +97,8 @@ Status Player::Run(const std::atomic<bool>& stop) {
         while (!stop.load()) {
           const int64_t wait = due - MonotonicNanos();
           if (wait <= 0) break;
+          // Sleep until the record is due, in slices of at most 50 ms so a stop
+          // request is seen promptly.
           std::this_thread::sleep_for(std::chrono::nanoseconds(std::min<int64_t>(wait, 50'000'000)));
         }
       }

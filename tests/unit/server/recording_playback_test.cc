@@ -48,14 +48,16 @@ TEST(RecordingPlayback, TenSecondsAt25FpsRoundTripByteIdentical) {
   for (int i = 0; i < kFrames; ++i) {
     // Paced at 25 fps from a fixed start, as a live recon would publish.
     const int64_t due = start + int64_t{i} * 40'000'000;
-    while (MonotonicNanos() < due) std::this_thread::sleep_for(std::chrono::microseconds(500));
+    while (MonotonicNanos() < due) std::this_thread::sleep_for(std::chrono::microseconds(500));  // pacing the source
     const auto mesh = testing::SyntheticBody(i, 20, 30);
     auto frame = testing::SyntheticMeshFrame(100 + i, WallNanos(), mesh);
     sent.push_back(frame.SerializeAsString());
     ASSERT_TRUE(transport::SendBytes(*pub, "mesh", sent.back()).ok());
   }
   const Deadline done(std::chrono::seconds(20));
-  while (recorder.recorded() < kFrames && !done.Expired()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  while (recorder.recorded() < kFrames && !done.Expired()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));  // polling interval inside the deadline
+  }
   stop = true;
   t.join();
   ASSERT_TRUE(run_status.ok()) << run_status.ToString();

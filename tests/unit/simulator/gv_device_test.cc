@@ -43,6 +43,8 @@ void Fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat) {
 class GvDeviceTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    // The device binds a loopback alias that deploy/loopback-aliases adds (the
+    // README's test command runs it); without it there is nothing to test.
     if (!CheckInterfaceAddresses({kAddress}).ok()) GTEST_SKIP() << kAddress << " is not on an interface (deploy/loopback-aliases)";
     auto d = GvDevice::Start(kAddress, "HC-DEV-00");
     ASSERT_TRUE(d.ok()) << d.status().ToString();
