@@ -18,6 +18,7 @@
 #include "recon/contours.h"
 #include "recon/predicates.h"
 #include "recon/triangulate.h"
+#include "recon/view_cone.h"
 
 namespace hullcast::recon {
 
@@ -479,126 +480,36 @@ void Hull::Prepare() {
     cam.axis = cam.R.transpose().col(2);
     cam.P = view.camera.K * view.camera.cam_from_world.ToMatrix();
     cam.face_begin = cam.face_end = uint32_t(faces_.size());
-    const size_t nv = VertexCount(view.silhouette);
-    s_.contour_vertices += nv;
-    if (nv == 0) {
-      ++s_.empty_views;
-      cam.used = !opt_.skip_empty_views;  // used with no faces: the hull is empty
-      continue;
-    }
-    cam.used = true;
-    const bool distorted = !view.camera.distortion.IsZero();
-    const double margin = opt_.border_margin * std::max(view.camera.width, view.camera.height);
-    const int W = view.camera.width, H = view.camera.height;
-    for (const PolygonWithHoles& poly : view.silhouette) {
-      for (size_t r = 0; r <= poly.holes.size(); ++r) {
-        const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
-        if (src.size() < 3) continue;
-        if (r > 0 && poly.outer.size() >= 3) {
-          // A hole must lie inside its outer ring (core/polygon.h). One that
-          // does not (an invalid silhouette) would turn the cone inside out
-          // around it: walks then run through empty space. Sampled vertices
-          // decide; the hole is ignored and counted.
-          PolygonWithHoles outer_only;
-          outer_only.outer = poly.outer;
-          bool inside = true;
-          const size_t step = std::max<size_t>(1, src.size() / 8);
-          for (size_t k = 0; k < src.size() && inside; k += step) inside = Contains(outer_only, src[k]);
-          if (!inside) {
-            ++s_.invalid_holes;
-            continue;
-          }
-        }
-        const bool want_positive = r == 0;
-        Ring ring = src;
-        std::vector<bool> border(ring.size(), false);
-        if (r == 0 && W > 0 && H > 0) border = BorderEdges(ring, W, H, opt_.border_tolerance_px);
-        std::vector<Eigen::Vector2d> outward(ring.size(), Eigen::Vector2d::Zero());
-        for (size_t k = 0; k < ring.size(); ++k) {
-          const auto& p = ring[k];
-          const double t = opt_.border_tolerance_px;
-          if (std::abs(p.x() + 0.5) <= t) outward[k].x() = -1;
-          if (std::abs(p.x() - (W - 0.5)) <= t) outward[k].x() = 1;
-          if (std::abs(p.y() + 0.5) <= t) outward[k].y() = -1;
-          if (std::abs(p.y() - (H - 0.5)) <= t) outward[k].y() = 1;
-        }
-        if (distorted) {
-          for (auto& p : ring) p = view.camera.UndistortPixel(p);
-        }
-        if (opt_.jitter_px > 0) {
-          // Simulation of simplicity, geometrically: contour vertices sit on a
-          // lattice (crack midpoints), so rays of different cameras meet exactly
-          // more often than chance (e.g. coplanar centres, points on an epipolar
-          // line). A deterministic sub-micro-pixel offset per vertex removes
-          // those coincidences without visible change.
-          for (size_t k = 0; k < ring.size(); ++k) {
-            uint64_t h = (uint64_t(c) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(faces_.size() + k) * 0xBF58476D1CE4E5B9ull);
-            h ^= h >> 31;
-            h *= 0x94D049BB133111EBull;
-            h ^= h >> 29;
-            const double jx = (double(h & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * opt_.jitter_px;
-            const double jy = (double((h >> 20) & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * opt_.jitter_px;
-            ring[k] += Eigen::Vector2d(jx, jy);
-          }
-        }
-        // Push border runs outwards: b1, b1', ..., bk', bk (see header).
-        Ring out;
-        const size_t m = ring.size();
-        size_t nborder = 0;
-        for (bool b : border) nborder += b;
-        s_.border_edges += nborder;
-        if (nborder == 0) {
-          out = ring;
-        } else if (nborder == m) {
-          for (size_t k = 0; k < m; ++k) out.push_back(ring[k] + margin * outward[k]);
-        } else {
-          for (size_t k = 0; k < m; ++k) {
-            const bool in_edge = border[(k + m - 1) % m];  // edge (k-1 → k) on the border
-            const bool out_edge = border[k];               // edge (k → k+1) on the border
-            if (!in_edge && !out_edge) {
-              out.push_back(ring[k]);
-            } else if (!in_edge && out_edge) {
-              out.push_back(ring[k]);
-              out.push_back(ring[k] + margin * outward[k]);
-            } else if (in_edge && out_edge) {
-              out.push_back(ring[k] + margin * outward[k]);
-            } else {
-              out.push_back(ring[k] + margin * outward[k]);
-              out.push_back(ring[k]);
-            }
-          }
-        }
-        // Drop repeated points; orientation as required by the ring's role.
-        Ring clean;
-        for (const auto& p : out) {
-          if (clean.empty() || (p - clean.back()).squaredNorm() > 0) clean.push_back(p);
-        }
-        while (clean.size() > 1 && clean.front() == clean.back()) clean.pop_back();
-        if (clean.size() < 3) continue;
-        if ((SignedArea(clean) > 0) != want_positive) Reverse(clean);
-        const uint32_t first = uint32_t(faces_.size());
-        const uint32_t cnt = uint32_t(clean.size());
-        for (uint32_t k = 0; k < cnt; ++k) {
-          Face F;
-          F.cam = uint32_t(c);
-          F.prev = first + (k + cnt - 1) % cnt;
-          F.next = first + (k + 1) % cnt;
-          F.a = clean[k];
-          F.b = clean[(k + 1) % cnt];
-          const Eigen::Vector2d& pa = clean[(k + cnt - 1) % cnt];
-          F.convex_start = Orient2dSign(pa, F.a, F.b) > 0;
-          // Plane through C, a and b; outward = away from the foreground, which
-          // lies on the left of a → b (positive orientation, core/polygon.h).
-          const Eigen::Vector3d da = cam.Direction(F.a), db = cam.Direction(F.b);
-          Eigen::Vector3d nrm = da.cross(db);
-          const Eigen::Vector2d e = F.b - F.a;
-          const Eigen::Vector2d inside = 0.5 * (F.a + F.b) + Eigen::Vector2d(-e.y(), e.x());
-          if (nrm.dot(cam.Direction(inside)) > 0) nrm = -nrm;
-          const double len = nrm.norm();
-          F.n = len > 0 ? Eigen::Vector3d(nrm / len) : nrm;
-          F.d = -F.n.dot(cam.C);
-          faces_.push_back(F);
-        }
+    s_.contour_vertices += VertexCount(view.silhouette);
+    if (VertexCount(view.silhouette) == 0) ++s_.empty_views;
+    // The rings this view's cone is made of (border semantics: recon/view_cone.h).
+    ViewCone cone = BuildViewCone(view.camera, view.silhouette, uint32_t(c), uint32_t(faces_.size()), opt_);
+    s_.border_edges += cone.border_edges;
+    s_.invalid_holes += cone.invalid_holes;
+    cam.used = cone.constrains;
+    for (const Ring& clean : cone.rings) {
+      const uint32_t first = uint32_t(faces_.size());
+      const uint32_t cnt = uint32_t(clean.size());
+      for (uint32_t k = 0; k < cnt; ++k) {
+        Face F;
+        F.cam = uint32_t(c);
+        F.prev = first + (k + cnt - 1) % cnt;
+        F.next = first + (k + 1) % cnt;
+        F.a = clean[k];
+        F.b = clean[(k + 1) % cnt];
+        const Eigen::Vector2d& pa = clean[(k + cnt - 1) % cnt];
+        F.convex_start = Orient2dSign(pa, F.a, F.b) > 0;
+        // Plane through C, a and b; outward = away from the foreground, which
+        // lies on the left of a → b (positive orientation, core/polygon.h).
+        const Eigen::Vector3d da = cam.Direction(F.a), db = cam.Direction(F.b);
+        Eigen::Vector3d nrm = da.cross(db);
+        const Eigen::Vector2d e = F.b - F.a;
+        const Eigen::Vector2d inside = 0.5 * (F.a + F.b) + Eigen::Vector2d(-e.y(), e.x());
+        if (nrm.dot(cam.Direction(inside)) > 0) nrm = -nrm;
+        const double len = nrm.norm();
+        F.n = len > 0 ? Eigen::Vector3d(nrm / len) : nrm;
+        F.d = -F.n.dot(cam.C);
+        faces_.push_back(F);
       }
     }
     cam.face_end = uint32_t(faces_.size());

@@ -1,0 +1,34 @@
+// One view's viewing cone as the polygons EPVH intersects (recon/epvh.h).
+//
+// EPVH builds one cone face per ring edge; this file decides which rings a
+// view contributes: its silhouette, undistorted, with what the image border
+// means applied (the border is not an outline, METHODS.md "objects cut by an
+// image border must not create hull faces on the border").
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/polygon.h"
+#include "recon/epvh.h"
+
+namespace hullcast::recon {
+
+struct ViewCone {
+  // Rings in undistorted pixel coordinates: outer rings positive area, holes
+  // negative (core/polygon.h); each ring edge becomes one cone face.
+  std::vector<Ring> rings;
+  // False: the view constrains nothing and is left out of the intersection.
+  // True with no rings: the cone is empty (so is the hull).
+  bool constrains = true;
+  size_t border_edges = 0;   // silhouette edges on the image border
+  size_t invalid_holes = 0;  // holes outside their outer ring: ignored
+};
+
+// `camera_index` and `first_face` seed the deterministic jitter
+// (EpvhOptions::jitter_px) so that every face of the rig gets its own offset.
+ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index,
+                       uint32_t first_face, const EpvhOptions& options);
+
+}  // namespace hullcast::recon
