@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <limits>
 #include <sstream>
-#include <unordered_map>
 
 #include <Eigen/Dense>
 #include <tbb/blocked_range.h>
@@ -16,6 +15,7 @@
 #include "core/clock.h"
 #include "core/log.h"
 #include "recon/contours.h"
+#include "recon/epvh_epipolar.h"
 #include "recon/predicates.h"
 #include "recon/triangulate.h"
 #include "recon/view_cone.h"
@@ -119,6 +119,10 @@ struct Cam {
   uint32_t face_begin = 0, face_end = 0;
   bool used = false;
   EdgeGrid grid;
+  // Start vertex of each face of this camera and the local index of the next
+  // face along its ring (the epipolar index's input).
+  std::vector<Eigen::Vector2d> pts;
+  std::vector<uint32_t> next_local;
   Eigen::Vector3d Direction(const Eigen::Vector2d& px) const {
     return (R.transpose() * (Kinv * Eigen::Vector3d(px.x(), px.y(), 1.0))).normalized();
   }
@@ -243,119 +247,26 @@ void BuildGrid(const std::vector<Face>& faces, uint32_t begin, uint32_t end, con
   }
 }
 
-// Monotone pseudo-angle in [0, 4) (cheaper than atan2, same order).
-inline double PseudoAngle(double dx, double dy) {
-  const double s = std::abs(dx) + std::abs(dy);
-  if (s == 0) return 0;
-  if (dy >= 0) return dx >= 0 ? dy / s : 1 - dx / s;
-  return dx < 0 ? 2 - dy / s : 3 + dx / s;
-}
-
-// Contour edges of camera j binned by angle around the epipole of camera i
-// (Franco & Boyer's epipolar binning). When the epipole lies outside the
-// silhouette's bounding box (the usual case) every edge is seen within less than
-// half a turn, and the bins span just that range, parametrised by the tangent of
-// the angle to the central direction; otherwise they span the full turn.
+// One camera pair (i, j): the image of camera i's centre in camera j and the
+// epipolar index of camera j's contour edges around it (recon/epvh_epipolar.h).
 struct PairBins {
-  bool finite = false;
-  bool sector = false;    // tangent bins over [lo, hi] around `centre`
-  Eigen::Vector2d epipole, centre;
-  double lo = 0, hi = 0, scale = 0;
-  int nbins = 0;
-  std::vector<uint32_t> start, items;
-
-  // Bin of a direction from the epipole; -1 when no edge can be hit.
-  int Bin(const Eigen::Vector2d& d) const {
-    if (sector) {
-      const double dt = centre.dot(d);
-      if (!(dt > 0)) return -1;
-      const double u = (centre.x() * d.y() - centre.y() * d.x()) / dt;
-      if (u < lo || u > hi) return -1;
-      return std::clamp(int((u - lo) * scale), 0, nbins - 1);
-    }
-    return std::clamp(int(PseudoAngle(d.x(), d.y()) * scale), 0, nbins - 1);
-  }
+  Eigen::Vector3d E = Eigen::Vector3d::Zero();  // P_j · C_i (homogeneous epipole)
+  bool finite = false;                          // the epipole is not at infinity
+  epvh::EpipolarBins bins;
 };
 
-void BuildPairBins(const std::vector<Face>& faces, const Cam& cj, const Eigen::Vector3d& Ci, PairBins& pb,
-                   std::atomic<size_t>& collinear) {
+void BuildPairBins(const Cam& cj, const Eigen::Vector3d& Ci, PairBins& pb, std::atomic<size_t>& collinear) {
   const Eigen::Vector3d E = cj.P * Ci.homogeneous();
+  pb.E = E;
   const double scale = std::abs(E.x()) + std::abs(E.y()) + std::abs(E.z());
   if (!(std::abs(E.z()) > 1e-12 * scale)) {
     pb.finite = false;
     return;
   }
   pb.finite = true;
-  pb.epipole = E.head<2>() / E.z();
-  const uint32_t nf = cj.face_end - cj.face_begin;
-  pb.nbins = int(std::clamp<uint32_t>(nf, 8, 8192));
-  const Eigen::Vector2d e = pb.epipole;
-  // Sector bins when every vertex is strictly in front of the epipole along
-  // the direction to the bounding-box centre with some margin.
-  double minx = kInf, miny = kInf, maxx = -kInf, maxy = -kInf;
-  for (uint32_t f = cj.face_begin; f < cj.face_end; ++f) {
-    minx = std::min(minx, faces[f].a.x());
-    maxx = std::max(maxx, faces[f].a.x());
-    miny = std::min(miny, faces[f].a.y());
-    maxy = std::max(maxy, faces[f].a.y());
-  }
-  const Eigen::Vector2d c = Eigen::Vector2d(0.5 * (minx + maxx), 0.5 * (miny + maxy)) - e;
-  pb.sector = false;
-  if (c.norm() > 0) {
-    pb.centre = c.normalized();
-    double lo = kInf, hi = -kInf;
-    bool ok = true;
-    for (uint32_t f = cj.face_begin; f < cj.face_end && ok; ++f) {
-      const Eigen::Vector2d d = faces[f].a - e;
-      const double dt = pb.centre.dot(d);
-      if (!(dt > 1e-3 * d.norm())) {
-        ok = false;
-        break;
-      }
-      const double u = (pb.centre.x() * d.y() - pb.centre.y() * d.x()) / dt;
-      lo = std::min(lo, u);
-      hi = std::max(hi, u);
-    }
-    if (ok && hi - lo < 1e3) {
-      pb.sector = true;
-      pb.lo = lo;
-      pb.hi = hi;
-      pb.scale = pb.nbins / std::max(hi - lo, 1e-300);
-    }
-  }
-  if (!pb.sector) pb.scale = pb.nbins / 4.0;
-  std::vector<std::pair<uint32_t, uint32_t>> pairs;
-  pairs.reserve(nf * 3);
-  for (uint32_t f = cj.face_begin; f < cj.face_end; ++f) {
-    const Face& F = faces[f];
-    const Eigen::Vector2d da = F.a - e, db = F.b - e;
-    if (Orient2dSign(e, F.a, F.b) == 0) {
-      collinear.fetch_add(1, std::memory_order_relaxed);
-      for (int b = 0; b < pb.nbins; ++b) pairs.push_back({uint32_t(b), f});
-      continue;
-    }
-    if (pb.sector) {
-      int b0 = pb.Bin(da), b1 = pb.Bin(db);
-      if (b0 > b1) std::swap(b0, b1);
-      for (int b = std::max(0, b0 - 1); b <= std::min(pb.nbins - 1, b1 + 1); ++b) pairs.push_back({uint32_t(b), f});
-      continue;
-    }
-    const int b0 = pb.Bin(da), b1 = pb.Bin(db);
-    const double a0 = PseudoAngle(da.x(), da.y()), a1 = PseudoAngle(db.x(), db.y());
-    const int lo = std::min(b0, b1), hi = std::max(b0, b1);
-    if (std::abs(a1 - a0) <= 2.0) {
-      for (int b = lo - 1; b <= hi + 1; ++b) pairs.push_back({uint32_t((b + pb.nbins) % pb.nbins), f});
-    } else {
-      for (int b = hi - 1; b <= pb.nbins; ++b) pairs.push_back({uint32_t((b + pb.nbins) % pb.nbins), f});
-      for (int b = 0; b <= lo + 1; ++b) pairs.push_back({uint32_t(b % pb.nbins), f});
-    }
-  }
-  pb.start.assign(pb.nbins + 1, 0);
-  for (const auto& pr : pairs) ++pb.start[pr.first + 1];
-  for (int i = 1; i <= pb.nbins; ++i) pb.start[i] += pb.start[i - 1];
-  pb.items.resize(pairs.size());
-  std::vector<uint32_t> fill(pb.start.begin(), pb.start.end() - 1);
-  for (const auto& pr : pairs) pb.items[fill[pr.first]++] = pr.second;
+  size_t on_line = 0;
+  epvh::BuildEpipolarBins(cj.pts, cj.next_local, cj.face_begin, E.head<2>() / E.z(), pb.bins, on_line);
+  if (on_line) collinear.fetch_add(on_line, std::memory_order_relaxed);
 }
 
 struct Bound {
@@ -383,6 +294,65 @@ inline std::array<uint32_t, 3> KeyGens(Key k) {
   return {uint32_t(k >> 42), uint32_t((k >> 21) & 0x1FFFFF), uint32_t(k & 0x1FFFFF)};
 }
 constexpr uint32_t kMaxFaces = 1u << 21;
+
+// Vertex index by generator key: open addressing with linear probing in one
+// flat table (no allocation per vertex, unlike a node-based map). The all-ones
+// key cannot occur (its three generators would be equal).
+class KeyIndex {
+ public:
+  void Reserve(size_t n) {
+    size_t cap = 64;
+    while (cap < 2 * n) cap *= 2;
+    if (cap > keys_.size()) Rehash(cap);
+  }
+  // Index stored for `key`, or -1.
+  int32_t Find(Key key) const {
+    if (keys_.empty()) return -1;
+    for (size_t i = Slot(key);; i = (i + 1) & mask_) {
+      if (keys_[i] == key) return vals_[i];
+      if (keys_[i] == kEmpty) return -1;
+    }
+  }
+  // Inserts key → value unless present; returns the stored value.
+  int32_t FindOrInsert(Key key, int32_t value, bool& inserted) {
+    if (2 * (size_ + 1) > keys_.size()) Rehash(std::max<size_t>(64, 2 * keys_.size()));
+    for (size_t i = Slot(key);; i = (i + 1) & mask_) {
+      if (keys_[i] == key) {
+        inserted = false;
+        return vals_[i];
+      }
+      if (keys_[i] == kEmpty) {
+        keys_[i] = key;
+        vals_[i] = value;
+        ++size_;
+        inserted = true;
+        return value;
+      }
+    }
+  }
+
+ private:
+  static constexpr Key kEmpty = ~Key(0);
+  size_t Slot(Key key) const { return size_t((key * 0x9E3779B97F4A7C15ull) >> shift_); }
+  void Rehash(size_t cap) {
+    std::vector<Key> keys(cap, kEmpty);
+    std::vector<int32_t> vals(cap, -1);
+    keys.swap(keys_);
+    vals.swap(vals_);
+    mask_ = cap - 1;
+    shift_ = 64 - __builtin_ctzll(cap);
+    size_ = 0;
+    for (size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i] == kEmpty) continue;
+      bool inserted;
+      FindOrInsert(keys[i], vals[i], inserted);
+    }
+  }
+  std::vector<Key> keys_;
+  std::vector<int32_t> vals_;
+  size_t mask_ = 0, size_ = 0;
+  int shift_ = 64;
+};
 
 struct Vertex {
   std::array<uint32_t, 3> gens;       // sorted
@@ -434,8 +404,8 @@ class Hull {
     if (!log->should_log(spdlog::level::trace)) return;
     const Vertex& V = verts_[v];
     const Key vk = MakeKey(V.gens[0], V.gens[1], V.gens[2]);
-    const auto it = index_.find(found);
-    const Eigen::Vector3d fx = it != index_.end() ? verts_[it->second].x : Eigen::Vector3d::Zero();
+    const int32_t fi = index_.Find(found);
+    const Eigen::Vector3d fx = fi >= 0 ? verts_[fi].x : Eigen::Vector3d::Zero();
     log->trace("at ({:.6f} {:.6f} {:.6f}) -> ({:.6f} {:.6f} {:.6f})", V.x.x(), V.x.y(), V.x.z(), fx.x(), fx.y(), fx.z());
     log->trace("conflict {}: from {} slot {} (excl {}) found {}; linked {}", what, Describe(vk), q, V.gens[q],
                Describe(found), V.nbr[q] >= 0 ? Describe(MakeKey(verts_[V.nbr[q]].gens[0], verts_[V.nbr[q]].gens[1], verts_[V.nbr[q]].gens[2])) : std::string("-"));
@@ -447,7 +417,7 @@ class Hull {
   std::vector<Face> faces_;
   std::vector<PairBins> bins_;  // [i * N + j]
   std::vector<Vertex> verts_;
-  std::unordered_map<Key, int32_t> index_;
+  KeyIndex index_;
   Eigen::Vector3d box_lo_, box_hi_;
   TriangleMesh mesh_;
   EpvhSummary s_;
@@ -455,7 +425,8 @@ class Hull {
 };
 
 int32_t Hull::FindOrAdd(Key key, const Eigen::Vector3d& x, bool& created) {
-  auto [it, inserted] = index_.try_emplace(key, int32_t(verts_.size()));
+  bool inserted;
+  const int32_t id = index_.FindOrInsert(key, int32_t(verts_.size()), inserted);
   created = inserted;
   if (inserted) {
     Vertex v;
@@ -463,7 +434,7 @@ int32_t Hull::FindOrAdd(Key key, const Eigen::Vector3d& x, bool& created) {
     v.x = x;
     verts_.push_back(v);
   }
-  return it->second;
+  return id;
 }
 
 void Hull::Prepare() {
@@ -515,14 +486,22 @@ void Hull::Prepare() {
     cam.face_end = uint32_t(faces_.size());
   }
   s_.cone_faces = faces_.size();
-  for (const Cam& c : cams_) s_.cameras_used += c.used;
-  ParallelFor(opt_.parallel, n, 1, [&](size_t c) { BuildGrid(faces_, cams_[c].face_begin, cams_[c].face_end, opt_, cams_[c].grid); });
+  for (Cam& c : cams_) {
+    s_.cameras_used += c.used;
+    c.pts.resize(c.face_end - c.face_begin);
+    c.next_local.resize(c.face_end - c.face_begin);
+    for (uint32_t f = c.face_begin; f < c.face_end; ++f) {
+      c.pts[f - c.face_begin] = faces_[f].a;
+      c.next_local[f - c.face_begin] = faces_[f].next - c.face_begin;
+    }
+  }
   bins_.resize(n * n);
   ParallelFor(opt_.parallel, n * n, 4, [&](size_t ij) {
     const size_t i = ij / n, j = ij % n;
     if (i == j || !cams_[i].used || !cams_[j].used || cams_[i].face_begin == cams_[i].face_end) return;
-    BuildPairBins(faces_, cams_[j], cams_[i].C, bins_[ij], collinear_);
+    BuildPairBins(cams_[j], cams_[i].C, bins_[ij], collinear_);
   });
+  ParallelFor(opt_.parallel, n, 1, [&](size_t c) { BuildGrid(faces_, cams_[c].face_begin, cams_[c].face_end, opt_, cams_[c].grid); });
   for (size_t ij = 0; ij < n * n; ++ij) {
     const size_t i = ij / n, j = ij % n;
     if (i != j && cams_[i].used && cams_[j].used && cams_[j].face_begin != cams_[j].face_end && !bins_[ij].finite &&
@@ -533,6 +512,8 @@ void Hull::Prepare() {
 
 void Hull::ViewingEdges() {
   const size_t n = cams_.size();
+  index_.Reserve(2 * faces_.size());
+  verts_.reserve(2 * faces_.size());
   struct RayOut {
     std::vector<Interval> edges;
     uint8_t centre = 0, unbounded = 0;
@@ -554,23 +535,17 @@ void Hull::ViewingEdges() {
         cur.clear();
         break;
       }
-      const Eigen::Vector3d E = cj.P * ci.C.homogeneous();
-      const Eigen::Vector3d A = cj.P * D.homogeneous().eval().cwiseProduct(Eigen::Vector4d(1, 1, 1, 0));
+      const PairBins& pb = bins_[F.cam * n + j];
+      const Eigen::Vector3d& E = pb.E;
+      const Eigen::Vector3d A = cj.P.leftCols<3>() * D;
       if (E.z() <= 0 && A.z() <= 0) {  // the whole ray is behind camera j
         cur.clear();
         break;
       }
       xs.clear();
-      const PairBins& pb = bins_[F.cam * n + j];
-      auto test = [&](uint32_t g, const Eigen::Vector2d& e, const Eigen::Vector2d& e2, const Eigen::Vector2d& dir2) {
+      // Crossing with the plane of face g (decided to cross the projected ray).
+      auto cross = [&](uint32_t g) {
         const Face& G = faces_[g];
-        const int sa = Orient2dSign(e, e2, G.a), sb = Orient2dSign(e, e2, G.b);
-        if (sa == 0 || sb == 0) ++collinear;
-        if ((sa > 0) == (sb > 0)) return;
-        const Eigen::Vector2d ab = G.b - G.a;
-        const double den = dir2.x() * ab.y() - dir2.y() * ab.x();
-        const double num = (G.a - e).x() * ab.y() - (G.a - e).y() * ab.x();
-        if (den == 0 || num / den < 0) return;  // crossing behind the start of the half-line
         const double nd = G.n.dot(D);
         if (nd == 0) {
           ++parallel;
@@ -581,20 +556,24 @@ void Hull::ViewingEdges() {
         xs.push_back({t, g, nd < 0});
       };
       if (pb.finite) {
-        const Eigen::Vector2d e = pb.epipole;
         const double sgn = E.z() > 0 ? 1.0 : -1.0;
-        Eigen::Vector2d dir2(sgn * (A.x() * E.z() - E.x() * A.z()), sgn * (A.y() * E.z() - E.y() * A.z()));
-        const double dn = dir2.norm();
-        if (!(dn > 0)) {  // the ray passes through camera j's centre
+        const Eigen::Vector2d dir2(sgn * (A.x() * E.z() - E.x() * A.z()), sgn * (A.y() * E.z() - E.y() * A.z()));
+        if (!(dir2.squaredNorm() > 0)) {  // the ray passes through camera j's centre
           ++collinear;
           cur.clear();
           break;
         }
-        dir2 *= 64.0 / dn;
-        const Eigen::Vector2d e2 = e + dir2;
-        const int b = pb.Bin(dir2);
-        if (b >= 0) {
-          for (uint32_t k = pb.start[b]; k < pb.start[b + 1]; ++k) test(pb.items[k], e, e2, dir2);
+        // Candidate edges: one bin of the epipolar index; the crossing test
+        // compares the ray's angular key with the edge's (recon/epvh_epipolar.h).
+        const epvh::EpipolarBins& eb = pb.bins;
+        double key;
+        if (eb.Key(dir2, key)) {
+          const int b = eb.Bin(key);
+          for (uint32_t k = eb.start[b]; k < eb.start[b + 1]; ++k) {
+            const epvh::EpipolarItem& it = eb.items[k];
+            if (it.ka == key || it.kb == key) ++collinear;
+            if (epvh::EpipolarBins::Crosses(it, key)) cross(it.face);
+          }
         }
       } else {
         // Epipole at infinity: the projected ray is the line through the
@@ -607,15 +586,27 @@ void Hull::ViewingEdges() {
         }
         const Eigen::Vector2d p1 = h1.head<2>() / h1.z(), p2 = h2.head<2>() / h2.z();
         const Eigen::Vector2d dir2 = (p2 - p1).normalized() * 64.0;
-        const Eigen::Vector2d e = p1 - dir2 * 1e6;
-        for (uint32_t g = cj.face_begin; g < cj.face_end; ++g) test(g, e, e + dir2, dir2);
+        const Eigen::Vector2d e = p1 - dir2 * 1e6, e2 = e + dir2;
+        for (uint32_t g = cj.face_begin; g < cj.face_end; ++g) {
+          const Face& G = faces_[g];
+          const int sa = Orient2dSign(e, e2, G.a), sb = Orient2dSign(e, e2, G.b);
+          if (sa == 0 || sb == 0) ++collinear;
+          if ((sa > 0) == (sb > 0)) continue;
+          const Eigen::Vector2d ab = G.b - G.a;
+          const double den = dir2.x() * ab.y() - dir2.y() * ab.x();
+          const double num = (G.a - e).x() * ab.y() - (G.a - e).y() * ab.x();
+          if (den == 0 || num / den < 0) continue;  // crossing behind the start of the half-line
+          cross(g);
+        }
       }
       std::sort(xs.begin(), xs.end(), [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
       mine.clear();
-      if (xs.empty() && pb.finite && pb.sector && E.z() > 0) {
-        // No crossing, and the visible part of the ray starts at the epipole,
-        // which lies outside the silhouette's vertices' half-plane (sector
-        // bins): the ray is wholly outside cone j.
+      if (xs.empty() && pb.finite && E.z() > 0) {
+        // No crossing, and the visible part of the ray starts at the epipole:
+        // it is wholly inside cone j iff the epipole is inside silhouette j
+        // (never with sector keys, whose epipole lies outside the vertices'
+        // half-plane).
+        if (!pb.bins.sector && pb.bins.epipole_inside) mine.push_back({{0.0, kNone}, {kInf, kNone}});
       } else if (xs.empty()) {
         // No crossing: the visible part of the ray is wholly in or out of the
         // silhouette; decide with one point of it.
@@ -804,7 +795,7 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
   for (size_t k = 0; k < cams_.size(); ++k) {
     const Cam& ck = cams_[k];
     if (!ck.used || k == Fa.cam || k == Fb.cam || ck.face_begin == ck.face_end) continue;
-    const Eigen::Vector3d h0 = ck.P * v.x.homogeneous();
+    const Eigen::Vector3d h0 = ck.P.leftCols<3>() * v.x + ck.P.col(3);
     const Eigen::Vector3d hd = ck.P.leftCols<3>() * dir;
     if (!(h0.z() > 0)) continue;  // numerically outside cone k already
     double t1 = t_end;
@@ -832,13 +823,16 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
         const uint32_t h = ck.grid.items[i];
         if (h == v.gens[0] || h == v.gens[1] || h == v.gens[2]) continue;
         const Face& Fh = faces_[h];
-        const int o1 = Orient2dSign(p0, p1, Fh.a), o2 = Orient2dSign(p0, p1, Fh.b);
-        if ((o1 > 0) == (o2 > 0)) continue;
-        if (Orient2dSign(Fh.a, Fh.b, p0) <= 0 || Orient2dSign(Fh.a, Fh.b, p1) > 0) continue;
+        // All conditions must hold; the cheap 3D ones (the plane is crossed
+        // outwards, nearer than the best so far) reject most candidates before
+        // the exact 2D segment crossing is decided.
         const double den = Fh.n.dot(dir);
         if (!(den > 0)) continue;  // leaving the cone means crossing to the outer side
         const double t = -Fh.Eval(v.x) / den;
         if (!(t > 0) || !(t < t_end)) continue;
+        const int o1 = Orient2dSign(p0, p1, Fh.a), o2 = Orient2dSign(p0, p1, Fh.b);
+        if ((o1 > 0) == (o2 > 0)) continue;
+        if (Orient2dSign(Fh.a, Fh.b, p0) <= 0 || Orient2dSign(Fh.a, Fh.b, p1) > 0) continue;
         t_end = t;
         best = h;
       }
@@ -899,8 +893,8 @@ void Hull::MergeWalks(const std::vector<WalkTask>& tasks, const std::vector<Walk
       if (verts_[t.v].nbr[t.q] != -1) {
         // Already linked by the walk from the other end in this round.
         if (r.ok && verts_[t.v].nbr[t.q] >= 0) {
-          const auto it = index_.find(r.key);
-          if (it == index_.end() || it->second != verts_[t.v].nbr[t.q]) {
+          const int32_t found = index_.Find(r.key);
+          if (found < 0 || found != verts_[t.v].nbr[t.q]) {
             ++s_.walk_conflicts;
             DebugConflict("reverse-walk", t.v, t.q, r.key);
           }
@@ -966,150 +960,186 @@ void Hull::Faces() {
       for (uint32_t g : verts_[i].gens) items[fill[g]++] = i;
     }
   }
-  struct FaceOut {
+  // Faces in fixed chunks, each with its own output (deterministic order, no
+  // allocation per face); working memory per thread.
+  constexpr size_t kChunk = 64;
+  struct ChunkOut {
     std::vector<Triangle> tris;
     size_t open = 0, forced = 0, polygons = 0;
   };
-  std::vector<FaceOut> outs(faces_.size());
-  ParallelFor(opt_.parallel, faces_.size(), 64, [&](size_t f) {
-    const uint32_t b = start[f], e = start[f + 1];
-    if (e - b < 3) return;
-    FaceOut& out = outs[f];
-    const Face& F = faces_[f];
-    // In-face neighbours of vertex v: (neighbour, other generator of that edge).
-    auto in_face = [&](uint32_t v, std::array<std::pair<int32_t, uint32_t>, 2>& nb) {
-      const Vertex& V = verts_[v];
-      const int qf = V.gens[0] == f ? 0 : V.gens[1] == f ? 1 : 2;
-      const int q1 = (qf + 1) % 3, q2 = (qf + 2) % 3;
-      nb[0] = {V.nbr[q1], V.gens[q2]};  // slot q1 excludes gens[q1]: line (f, gens[q2])
-      nb[1] = {V.nbr[q2], V.gens[q1]};
-    };
-    std::vector<uint32_t> local(items.begin() + b, items.begin() + e);
-    std::sort(local.begin(), local.end());
-    std::vector<uint8_t> visited(local.size(), 0);
-    auto local_index = [&](uint32_t v) -> int {
-      auto it = std::lower_bound(local.begin(), local.end(), v);
-      return (it != local.end() && *it == v) ? int(it - local.begin()) : -1;
-    };
-    struct Loop {
-      std::vector<uint32_t> verts;
-      std::vector<uint32_t> other;  // other generator of edge verts[k] → verts[k+1]
-    };
-    std::vector<Loop> loops;
-    for (size_t s = 0; s < local.size(); ++s) {
-      if (visited[s]) continue;
-      Loop loop;
-      std::array<std::pair<int32_t, uint32_t>, 2> nb;
-      uint32_t cur = local[s];
-      in_face(cur, nb);
-      visited[s] = 1;
-      int32_t nxt = nb[0].first;
-      uint32_t line = nb[0].second;
-      bool ok = true;
-      loop.verts.push_back(cur);
-      while (true) {
-        if (nxt < 0) {
-          ok = false;
-          break;
-        }
-        loop.other.push_back(line);
-        std::array<std::pair<int32_t, uint32_t>, 2> wb;
-        in_face(uint32_t(nxt), wb);
-        int back = wb[0].second == line ? 0 : wb[1].second == line ? 1 : -1;
-        if (back < 0 || wb[back].first != int32_t(cur)) {
-          ok = false;
-          break;
-        }
-        if (uint32_t(nxt) == local[s]) break;
-        const int li = local_index(uint32_t(nxt));
-        if (li < 0 || visited[li]) {
-          ok = false;
-          break;
-        }
-        visited[li] = 1;
-        loop.verts.push_back(uint32_t(nxt));
-        cur = uint32_t(nxt);
-        nxt = wb[1 - back].first;
-        line = wb[1 - back].second;
-      }
-      if (!ok || loop.verts.size() < 3) {
-        ++out.open;
-        continue;
-      }
-      // Orientation: counter-clockwise seen from outside when the face lies on
-      // the left of every edge, i.e. on the side of the neighbouring face's plane
-      // the hull occupies (inside it, or outside at a reflex contour vertex).
-      double vote = 0;
-      const size_t m = loop.verts.size();
-      for (size_t k = 0; k < m; ++k) {
-        const Eigen::Vector3d& p = verts_[loop.verts[k]].x;
-        const Eigen::Vector3d& q = verts_[loop.verts[(k + 1) % m]].x;
-        const uint32_t g = loop.other[k];
-        const Eigen::Vector3d left = F.n.cross(q - p);
-        const double side = faces_[g].n.dot(left);
-        const bool want_inside = SameCam(uint32_t(f), g) ? ConvexBetween(uint32_t(f), g) : true;
-        vote += (side < 0) == want_inside ? 1 : -1;
-      }
-      if (vote < 0) {
-        std::reverse(loop.verts.begin(), loop.verts.end());
-      }
-      loops.push_back(std::move(loop));
-    }
-    if (loops.empty()) return;
-    // 2D coordinates in the face plane, orientation preserved (drop the
-    // dominant axis of the outward normal).
-    int ax = 0;
-    for (int k = 1; k < 3; ++k) {
-      if (std::abs(F.n[k]) > std::abs(F.n[ax])) ax = k;
-    }
-    int u = (ax + 1) % 3, w = (ax + 2) % 3;
-    if (F.n[ax] < 0) std::swap(u, w);
-    std::vector<std::vector<Eigen::Vector2d>> rings(loops.size());
-    std::vector<double> areas(loops.size());
-    for (size_t l = 0; l < loops.size(); ++l) {
-      for (uint32_t v : loops[l].verts) rings[l].emplace_back(verts_[v].x[u], verts_[v].x[w]);
-      areas[l] = SignedArea(rings[l]);
-    }
+  const size_t nchunks = (faces_.size() + kChunk - 1) / kChunk;
+  std::vector<ChunkOut> outs(nchunks);
+  struct Scratch {
+    std::vector<uint32_t> local, loop_verts, loop_other, loop_start, ring_start, ids;
+    std::vector<uint8_t> visited;
+    std::vector<Eigen::Vector2d> pts2, poly_pts;
+    std::vector<double> areas;
     std::vector<size_t> outers, holes;
-    for (size_t l = 0; l < loops.size(); ++l) (areas[l] >= 0 ? outers : holes).push_back(l);
-    std::vector<std::vector<size_t>> holes_of(outers.size());
-    for (size_t h : holes) {
-      // The smallest outer loop containing the hole.
-      int best = -1;
-      for (size_t o = 0; o < outers.size(); ++o) {
-        PolygonWithHoles poly;
-        poly.outer = rings[outers[o]];
-        bool inside = true;
-        for (size_t k = 0; k < rings[h].size() && k < 1; ++k) inside = Contains(poly, rings[h][k]);
-        if (!inside) {
-          // The first vertex may lie on a shared boundary; try the centroid of an edge.
-          inside = Contains(poly, 0.5 * (rings[h][0] + rings[h][1]));
+    std::vector<int> hole_owner;
+    std::vector<std::array<int, 3>> tris;
+    TriangulationScratch tri;
+  };
+  ParallelFor(opt_.parallel, nchunks, 1, [&](size_t chunk) {
+    thread_local Scratch sc;
+    ChunkOut& out = outs[chunk];
+    for (size_t f = chunk * kChunk; f < std::min(faces_.size(), (chunk + 1) * kChunk); ++f) {
+      const uint32_t b = start[f], e = start[f + 1];
+      if (e - b < 3) continue;
+      const Face& F = faces_[f];
+      // In-face neighbours of vertex v: (neighbour, other generator of that edge).
+      auto in_face = [&](uint32_t v, std::array<std::pair<int32_t, uint32_t>, 2>& nb) {
+        const Vertex& V = verts_[v];
+        const int qf = V.gens[0] == f ? 0 : V.gens[1] == f ? 1 : 2;
+        const int q1 = (qf + 1) % 3, q2 = (qf + 2) % 3;
+        nb[0] = {V.nbr[q1], V.gens[q2]};  // slot q1 excludes gens[q1]: line (f, gens[q2])
+        nb[1] = {V.nbr[q2], V.gens[q1]};
+      };
+      std::vector<uint32_t>& local = sc.local;
+      local.assign(items.begin() + b, items.begin() + e);
+      std::sort(local.begin(), local.end());
+      sc.visited.assign(local.size(), 0);
+      auto local_index = [&](uint32_t v) -> int {
+        auto it = std::lower_bound(local.begin(), local.end(), v);
+        return (it != local.end() && *it == v) ? int(it - local.begin()) : -1;
+      };
+      // Boundary cycles, back to back: loop l is loop_verts[loop_start[l] .. loop_start[l + 1]).
+      sc.loop_verts.clear();
+      sc.loop_start.assign(1, 0);
+      for (size_t s0 = 0; s0 < local.size(); ++s0) {
+        if (sc.visited[s0]) continue;
+        const size_t first = sc.loop_verts.size();
+        sc.loop_other.clear();  // other generator of edge verts[k] → verts[k+1]
+        std::array<std::pair<int32_t, uint32_t>, 2> nb;
+        uint32_t cur = local[s0];
+        in_face(cur, nb);
+        sc.visited[s0] = 1;
+        int32_t nxt = nb[0].first;
+        uint32_t line = nb[0].second;
+        bool ok = true;
+        sc.loop_verts.push_back(cur);
+        while (true) {
+          if (nxt < 0) {
+            ok = false;
+            break;
+          }
+          sc.loop_other.push_back(line);
+          std::array<std::pair<int32_t, uint32_t>, 2> wb;
+          in_face(uint32_t(nxt), wb);
+          int back = wb[0].second == line ? 0 : wb[1].second == line ? 1 : -1;
+          if (back < 0 || wb[back].first != int32_t(cur)) {
+            ok = false;
+            break;
+          }
+          if (uint32_t(nxt) == local[s0]) break;
+          const int li = local_index(uint32_t(nxt));
+          if (li < 0 || sc.visited[li]) {
+            ok = false;
+            break;
+          }
+          sc.visited[li] = 1;
+          sc.loop_verts.push_back(uint32_t(nxt));
+          cur = uint32_t(nxt);
+          nxt = wb[1 - back].first;
+          line = wb[1 - back].second;
         }
-        if (inside && (best < 0 || areas[outers[o]] < areas[outers[best]])) best = int(o);
+        const size_t m = sc.loop_verts.size() - first;
+        if (!ok || m < 3) {
+          ++out.open;
+          sc.loop_verts.resize(first);
+          continue;
+        }
+        // Orientation: counter-clockwise seen from outside when the face lies on
+        // the left of every edge, i.e. on the side of the neighbouring face's plane
+        // the hull occupies (inside it, or outside at a reflex contour vertex).
+        const uint32_t* lv = sc.loop_verts.data() + first;
+        double vote = 0;
+        for (size_t k = 0; k < m; ++k) {
+          const Eigen::Vector3d& p = verts_[lv[k]].x;
+          const Eigen::Vector3d& q = verts_[lv[(k + 1) % m]].x;
+          const uint32_t g = sc.loop_other[k];
+          const Eigen::Vector3d left = F.n.cross(q - p);
+          const double side = faces_[g].n.dot(left);
+          const bool want_inside = SameCam(uint32_t(f), g) ? ConvexBetween(uint32_t(f), g) : true;
+          vote += (side < 0) == want_inside ? 1 : -1;
+        }
+        if (vote < 0) std::reverse(sc.loop_verts.begin() + first, sc.loop_verts.end());
+        sc.loop_start.push_back(uint32_t(sc.loop_verts.size()));
       }
-      if (best < 0) {
-        ++out.open;  // orphan hole: orientation or nesting failed
-        continue;
+      const size_t nloops = sc.loop_start.size() - 1;
+      if (nloops == 0) continue;
+      // 2D coordinates in the face plane, orientation preserved (drop the
+      // dominant axis of the outward normal).
+      int ax = 0;
+      for (int k = 1; k < 3; ++k) {
+        if (std::abs(F.n[k]) > std::abs(F.n[ax])) ax = k;
       }
-      holes_of[best].push_back(h);
-    }
-    for (size_t o = 0; o < outers.size(); ++o) {
-      std::vector<std::vector<Eigen::Vector2d>> poly{rings[outers[o]]};
-      std::vector<uint32_t> ids = loops[outers[o]].verts;
-      for (size_t h : holes_of[o]) {
-        poly.push_back(rings[h]);
-        ids.insert(ids.end(), loops[h].verts.begin(), loops[h].verts.end());
+      int u = (ax + 1) % 3, w = (ax + 2) % 3;
+      if (F.n[ax] < 0) std::swap(u, w);
+      sc.pts2.clear();
+      for (uint32_t v : sc.loop_verts) sc.pts2.emplace_back(verts_[v].x[u], verts_[v].x[w]);
+      auto ring = [&](size_t l) {
+        return std::vector<Eigen::Vector2d>(sc.pts2.begin() + sc.loop_start[l], sc.pts2.begin() + sc.loop_start[l + 1]);
+      };
+      sc.areas.resize(nloops);
+      sc.outers.clear();
+      sc.holes.clear();
+      for (size_t l = 0; l < nloops; ++l) {
+        // Shoelace over the loop (as core/polygon.h's SignedArea).
+        const Eigen::Vector2d* r = sc.pts2.data() + sc.loop_start[l];
+        const size_t m = sc.loop_start[l + 1] - sc.loop_start[l];
+        double a = 0;
+        for (size_t i = 0, j = m - 1; i < m; j = i++) a += r[j].x() * r[i].y() - r[i].x() * r[j].y();
+        sc.areas[l] = 0.5 * a;
+        (sc.areas[l] >= 0 ? sc.outers : sc.holes).push_back(l);
       }
-      TriangulationStats ts;
-      const auto tris = TriangulatePolygon(poly, &ts);
-      out.forced += ts.forced_ears;
-      ++out.polygons;
-      for (const auto& t : tris) out.tris.push_back({VertexId(ids[t[0]]), VertexId(ids[t[1]]), VertexId(ids[t[2]])});
+      sc.hole_owner.assign(sc.holes.size(), -1);
+      for (size_t hi = 0; hi < sc.holes.size(); ++hi) {
+        const size_t h = sc.holes[hi];
+        const Eigen::Vector2d* rh = sc.pts2.data() + sc.loop_start[h];
+        // The smallest outer loop containing the hole (rare: copies are fine here).
+        int best = -1;
+        for (size_t o = 0; o < sc.outers.size(); ++o) {
+          PolygonWithHoles poly;
+          poly.outer = ring(sc.outers[o]);
+          bool inside = Contains(poly, rh[0]);
+          if (!inside) {
+            // The first vertex may lie on a shared boundary; try the centroid of an edge.
+            inside = Contains(poly, 0.5 * (rh[0] + rh[1]));
+          }
+          if (inside && (best < 0 || sc.areas[sc.outers[o]] < sc.areas[sc.outers[best]])) best = int(o);
+        }
+        if (best < 0) ++out.open;  // orphan hole: orientation or nesting failed
+        sc.hole_owner[hi] = best;
+      }
+      for (size_t o = 0; o < sc.outers.size(); ++o) {
+        sc.poly_pts.clear();
+        sc.ids.clear();
+        sc.ring_start.assign(1, 0);
+        auto add = [&](size_t l) {
+          for (uint32_t i = sc.loop_start[l]; i < sc.loop_start[l + 1]; ++i) {
+            sc.poly_pts.push_back(sc.pts2[i]);
+            sc.ids.push_back(sc.loop_verts[i]);
+          }
+          sc.ring_start.push_back(uint32_t(sc.poly_pts.size()));
+        };
+        add(sc.outers[o]);
+        for (size_t hi = 0; hi < sc.holes.size(); ++hi) {
+          if (sc.hole_owner[hi] == int(o)) add(sc.holes[hi]);
+        }
+        TriangulationStats ts;
+        sc.tris.clear();
+        TriangulateRings(sc.poly_pts.data(), sc.ring_start.data(), sc.ring_start.size() - 1, sc.tri, sc.tris, &ts);
+        out.forced += ts.forced_ears;
+        ++out.polygons;
+        for (const auto& t : sc.tris) {
+          out.tris.push_back({VertexId(sc.ids[t[0]]), VertexId(sc.ids[t[1]]), VertexId(sc.ids[t[2]])});
+        }
+      }
     }
   });
   // Assemble: keep referenced vertices only, in first-use order.
   std::vector<int32_t> remap(nv, -1);
-  for (FaceOut& o : outs) {
+  for (ChunkOut& o : outs) {
     s_.open_loops += o.open;
     s_.forced_ears += o.forced;
     s_.hull_faces += o.polygons;
@@ -1143,26 +1173,35 @@ void Hull::DropPhantoms() {
     parent[find(t[0].value)] = find(t[1].value);
     parent[find(t[1].value)] = find(t[2].value);
   }
-  std::unordered_map<uint32_t, double> volume;
+  // Volume per component root (flat arrays: no hashing per triangle).
+  std::vector<double> volume(nv, 0.0);
+  std::vector<uint8_t> is_root(nv, 0);
+  std::vector<uint32_t> roots;
   for (const Triangle& t : mesh_.faces) {
     const auto& a = mesh_.positions[t[0].value];
     const auto& b = mesh_.positions[t[1].value];
     const auto& c = mesh_.positions[t[2].value];
-    volume[find(t[0].value)] += a.dot(b.cross(c)) / 6.0;
+    const uint32_t r = find(t[0].value);
+    if (!is_root[r]) {
+      is_root[r] = 1;
+      roots.push_back(r);
+    }
+    volume[r] += a.dot(b.cross(c)) / 6.0;
   }
-  if (volume.size() < 2) return;
+  if (roots.size() < 2) return;
   double largest = 0;
-  for (const auto& [root, v] : volume) largest = std::max(largest, std::abs(v));
-  std::unordered_map<uint32_t, bool> keep;
-  for (const auto& [root, v] : volume) {
-    keep[root] = std::abs(v) >= opt_.min_component_volume_ratio * largest;
-    s_.dropped_components += !keep[root];
+  for (uint32_t r : roots) largest = std::max(largest, std::abs(volume[r]));
+  std::vector<uint8_t> keep_root(nv, 0);
+  for (uint32_t r : roots) {
+    keep_root[r] = std::abs(volume[r]) >= opt_.min_component_volume_ratio * largest;
+    s_.dropped_components += !keep_root[r];
   }
+  auto keep = [&](uint32_t r) { return keep_root[r] != 0; };
   if (s_.dropped_components == 0) return;
   TriangleMesh kept;
   std::vector<int32_t> remap(nv, -1);
   for (const Triangle& t : mesh_.faces) {
-    if (!keep[find(t[0].value)]) continue;
+    if (!keep(find(t[0].value))) continue;
     Triangle u;
     for (int k = 0; k < 3; ++k) {
       int32_t& r = remap[t[k].value];

@@ -11,6 +11,7 @@ namespace hullcast::recon {
 namespace {
 
 using Pts = std::vector<Eigen::Vector2d>;
+using P2 = const Eigen::Vector2d*;
 
 // Inside or on the boundary of the counter-clockwise triangle abc.
 bool InTriangle(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
@@ -18,16 +19,17 @@ bool InTriangle(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen:
   return Orient2dSign(a, b, p) >= 0 && Orient2dSign(b, c, p) >= 0 && Orient2dSign(c, a, p) >= 0;
 }
 
-// Splices hole `h` (indices into pts, clockwise) into `poly` through a bridge
-// from the hole's rightmost vertex M to a vertex of poly visible from it.
-void BridgeHole(const Pts& pts, std::vector<int>& poly, const std::vector<int>& hole) {
-  size_t mi = 0;
-  for (size_t i = 1; i < hole.size(); ++i) {
-    const auto& p = pts[hole[i]];
-    const auto& q = pts[hole[mi]];
+// Splices the hole pts[hb .. hb + hn) (clockwise) into `poly` through a bridge
+// from the hole's rightmost vertex M to a vertex of poly visible from it;
+// `out` is working memory.
+void BridgeHole(P2 pts, std::vector<int>& poly, int hb, int hn, std::vector<int>& out) {
+  int mi = 0;
+  for (int i = 1; i < hn; ++i) {
+    const auto& p = pts[hb + i];
+    const auto& q = pts[hb + mi];
     if (p.x() > q.x() || (p.x() == q.x() && p.y() < q.y())) mi = i;
   }
-  const Eigen::Vector2d M = pts[hole[mi]];
+  const Eigen::Vector2d M = pts[hb + mi];
   // Ray M + s (1, 0): nearest crossing with an edge of poly.
   const size_t n = poly.size();
   double best_x = std::numeric_limits<double>::infinity();
@@ -103,10 +105,9 @@ void BridgeHole(const Pts& pts, std::vector<int>& poly, const std::vector<int>& 
     }
     if (fallback >= 0) best_vertex = fallback;
   }
-  std::vector<int> out;
-  out.reserve(n + hole.size() + 2);
+  out.clear();
   for (int i = 0; i <= best_vertex; ++i) out.push_back(poly[i]);
-  for (size_t k = 0; k <= hole.size(); ++k) out.push_back(hole[(mi + k) % hole.size()]);
+  for (int k = 0; k <= hn; ++k) out.push_back(hb + (mi + k) % hn);
   for (size_t i = best_vertex; i < n; ++i) out.push_back(poly[i]);
   poly.swap(out);
 }
@@ -117,37 +118,62 @@ std::vector<std::array<int, 3>> TriangulatePolygon(const std::vector<Pts>& rings
   std::vector<std::array<int, 3>> tris;
   if (rings.empty() || rings[0].size() < 3) return tris;
   Pts pts;
-  std::vector<int> poly;
-  std::vector<std::vector<int>> holes;
-  for (size_t r = 0; r < rings.size(); ++r) {
-    std::vector<int> idx;
-    for (const auto& p : rings[r]) {
-      idx.push_back(int(pts.size()));
-      pts.push_back(p);
+  std::vector<uint32_t> start{0};
+  for (const Pts& r : rings) {
+    pts.insert(pts.end(), r.begin(), r.end());
+    start.push_back(uint32_t(pts.size()));
+  }
+  TriangulationScratch scratch;
+  TriangulateRings(pts.data(), start.data(), rings.size(), scratch, tris, stats);
+  return tris;
+}
+
+void TriangulateRings(P2 pts, const uint32_t* ring_start, size_t rings, TriangulationScratch& s,
+                      std::vector<std::array<int, 3>>& tris, TriangulationStats* stats) {
+  if (rings == 0 || ring_start[1] - ring_start[0] < 3) return;
+  std::vector<int>& poly = s.poly;
+  poly.clear();
+  for (uint32_t i = ring_start[0]; i < ring_start[1]; ++i) poly.push_back(int(i));
+  s.holes.clear();
+  for (size_t r = 1; r < rings; ++r) {
+    if (ring_start[r + 1] - ring_start[r] >= 3) s.holes.push_back(int(r));
+  }
+  if (s.holes.empty()) {
+    // Strictly convex ring: every vertex is an ear and the clipping below
+    // cuts the fan (n-1, k, k+1), k = 0 .. n-3, in this order; checking each
+    // fan triangle too makes the shortcut exact (all-left-turn rings that
+    // wind more than once take the general path).
+    const int n = int(poly.size());
+    const int b = poly[0];
+    bool convex = true;
+    for (int i = 0; i < n && convex; ++i) {
+      convex = Orient2dSign(pts[b + (i + n - 1) % n], pts[b + i], pts[b + (i + 1) % n]) > 0;
     }
-    if (r == 0) {
-      poly = std::move(idx);
-    } else if (idx.size() >= 3) {
-      holes.push_back(std::move(idx));
+    for (int k = 1; k + 2 < n && convex; ++k) convex = Orient2dSign(pts[b + n - 1], pts[b + k], pts[b + k + 1]) > 0;
+    if (convex) {
+      for (int k = 0; k + 2 < n; ++k) tris.push_back({b + n - 1, b + k, b + k + 1});
+      return;
     }
   }
   // Rightmost holes first, so later bridges see the earlier ones as part of poly.
-  std::sort(holes.begin(), holes.end(), [&](const std::vector<int>& a, const std::vector<int>& b) {
-    double ax = -1e300, bx = -1e300;
-    for (int i : a) ax = std::max(ax, pts[i].x());
-    for (int i : b) bx = std::max(bx, pts[i].x());
-    return ax > bx;
-  });
-  for (const auto& h : holes) BridgeHole(pts, poly, h);
+  s.hole_max_x.assign(rings, -1e300);
+  for (int h : s.holes) {
+    for (uint32_t i = ring_start[h]; i < ring_start[h + 1]; ++i) s.hole_max_x[h] = std::max(s.hole_max_x[h], pts[i].x());
+  }
+  std::sort(s.holes.begin(), s.holes.end(), [&](int a, int b) { return s.hole_max_x[a] > s.hole_max_x[b]; });
+  for (int h : s.holes) BridgeHole(pts, poly, int(ring_start[h]), int(ring_start[h + 1] - ring_start[h]), s.bridged);
 
   // Ear clipping on a doubly linked list.
   const int n = int(poly.size());
-  std::vector<int> prev(n), next(n);
+  std::vector<int>& prev = s.prev;
+  std::vector<int>& next = s.next;
+  prev.resize(n);
+  next.resize(n);
   for (int i = 0; i < n; ++i) {
     prev[i] = (i + n - 1) % n;
     next[i] = (i + 1) % n;
   }
-  tris.reserve(n);
+  tris.reserve(tris.size() + n);
   auto is_ear = [&](int i) {
     const int a = poly[prev[i]], b = poly[i], c = poly[next[i]];
     if (Orient2dSign(pts[a], pts[b], pts[c]) <= 0) return false;
@@ -204,7 +230,6 @@ std::vector<std::array<int, 3>> TriangulatePolygon(const std::vector<Pts>& rings
     const int a = poly[prev[cur]], b = poly[cur], c = poly[next[cur]];
     if (a != b && b != c && a != c) tris.push_back({a, b, c});
   }
-  return tris;
 }
 
 }  // namespace hullcast::recon

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -23,5 +24,21 @@ struct TriangulationStats {
 // unless degenerate triangles had to be dropped.
 std::vector<std::array<int, 3>> TriangulatePolygon(const std::vector<std::vector<Eigen::Vector2d>>& rings,
                                                    TriangulationStats* stats = nullptr);
+
+// Working memory of TriangulateRings, reused between calls (one per thread):
+// no allocation per polygon once warm.
+struct TriangulationScratch {
+  std::vector<int> poly, bridged, prev, next, holes;
+  std::vector<double> hole_max_x;
+};
+
+// The same triangulation on rings stored back to back: ring r is
+// pts[ring_start[r] .. ring_start[r + 1]), ring 0 the outer boundary. Appends
+// the triangles (indices into pts) to `tris`. A single strictly convex ring is
+// fanned without ear tests (the triangles ear clipping would cut, in the same
+// order).
+void TriangulateRings(const Eigen::Vector2d* pts, const uint32_t* ring_start, size_t rings,
+                      TriangulationScratch& scratch, std::vector<std::array<int, 3>>& tris,
+                      TriangulationStats* stats = nullptr);
 
 }  // namespace hullcast::recon

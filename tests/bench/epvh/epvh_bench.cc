@@ -36,6 +36,22 @@ double ThreadCpuMs() {
 // The figures of issue 4 are the default run.
 bool g_profile = false;
 
+// EPVH_BENCH_DUMP=prefix writes each set's hull as prefix-<set>-<mode>.off
+// (positions at 17 significant digits), so two builds' hulls can be compared
+// vertex by vertex (tests/bench/epvh/compare_off.py).
+void DumpMesh(const char* name, bool parallel, const TriangleMesh& mesh) {
+  const char* prefix = std::getenv("EPVH_BENCH_DUMP");
+  if (!prefix) return;
+  const std::string path = std::string(prefix) + "-" + name + (parallel ? "-parallel" : "-serial") + ".off";
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return;
+  std::fprintf(f, "OFF\n%zu %zu 0\n", mesh.positions.size(), mesh.faces.size());
+  for (const auto& p : mesh.positions) std::fprintf(f, "%.17g %.17g %.17g\n", p.x(), p.y(), p.z());
+  for (const auto& t : mesh.faces) std::fprintf(f, "3 %u %u %u\n", t[0].value, t[1].value, t[2].value);
+  std::fclose(f);
+  std::printf("    wrote %s (volume %.17g)\n", path.c_str(), mesh.SignedVolume());
+}
+
 struct Best {
   double total = 1e300, prepare = 0, rays = 0, walks = 0, faces = 0, topo = 0;
 };
@@ -80,6 +96,7 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
     }
     std::sort(all.begin(), all.end());
     const EpvhSummary& s = last.summary;
+    DumpMesh(name, parallel, last.mesh);
     std::printf(
         "%s EPVH (%s): %zu views, %zu contour vertices, %zu output vertices, %zu output faces, closed %d manifold %d\n"
         "    best %.2f ms (prepare %.2f, viewing edges %.2f, walks %.2f, faces %.2f, topology %.2f), median %.2f ms "
@@ -87,6 +104,8 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
         name, parallel ? "parallel" : "serial", cams.size(), s.contour_vertices, s.output_vertices,
         s.output_triangles, s.closed, s.manifold, best.total, best.prepare, best.rays, best.walks, best.faces,
         best.topo, all[all.size() / 2], repeats);
+    std::printf("    %zu viewing edges, %zu hull vertices (%zu triple), %zu walks in %zu rounds, %zu hull faces\n",
+                s.viewing_edges, s.hull_vertices, s.triple_points, s.walks, s.walk_rounds, s.hull_faces);
     if (!parallel) std::printf("    serial thread-CPU best %.2f ms\n", best_cpu);
     if (!parallel && !g_profile) {
       // Voxel carving of the same masks over the hull's box (padded 5 %).

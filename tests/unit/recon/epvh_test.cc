@@ -2,12 +2,16 @@
 // agrees in volume with voxel carving, is identical serial and parallel, and
 // handles empty views and objects cut by the image border.
 #include <cmath>
+#include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 
 #include "core/mesh.h"
 #include "recon/contours.h"
 #include "recon/epvh.h"
+#include "recon/epvh_epipolar.h"
+#include "recon/predicates.h"
 #include "tests/unit/recon/recon_test_support.h"
 #include "tests/unit/recon/synthetic_scenes.h"
 #include "tests/unit/recon/voxel_carving.h"
@@ -178,6 +182,73 @@ TEST(Epvh, RejectsInvalidOptionsAndCameras) {
   EXPECT_FALSE(ComputeEpvh({}, o).ok());
   Camera bad;
   EXPECT_FALSE(ComputeEpvh({{bad, {}}}).ok());
+}
+
+// The epipolar index finds exactly the contour edges a half-line from the
+// epipole crosses (brute force with orientation predicates), for epipoles far
+// outside (sector keys), inside the polygon and near it (full-turn keys).
+TEST(EpvhEpipolar, BinsFindExactlyTheCrossedEdges) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  for (int poly = 0; poly < 6; ++poly) {
+    // A star-shaped ring around (300, 200) (counter-clockwise), plus a square hole.
+    std::vector<Eigen::Vector2d> pts;
+    std::vector<uint32_t> next;
+    const int n = 20 + 15 * poly;
+    for (int k = 0; k < n; ++k) {
+      const double a = 2 * M_PI * k / n, r = 60 + 80 * uni(rng);
+      pts.emplace_back(300 + r * std::cos(a), 200 + r * std::sin(a));
+      next.push_back(uint32_t((k + 1) % n));
+    }
+    const Eigen::Vector2d hole[4] = {{290, 190}, {290, 210}, {310, 210}, {310, 190}};
+    for (int k = 0; k < 4; ++k) {
+      pts.push_back(hole[k]);
+      next.push_back(uint32_t(n + (k + 1) % 4));
+    }
+    for (const Eigen::Vector2d e : {Eigen::Vector2d(-900, 150), Eigen::Vector2d(300, 2000),
+                                    Eigen::Vector2d(300, 230), Eigen::Vector2d(400 + 30 * poly, 180)}) {
+      epvh::EpipolarBins bins;
+      size_t collinear = 0;
+      epvh::BuildEpipolarBins(pts, next, 100, e, bins, collinear);
+      if (e.x() < -500 || e.y() > 1000) EXPECT_TRUE(bins.sector);
+      if (e == Eigen::Vector2d(300, 230)) EXPECT_FALSE(bins.sector);
+      for (int trial = 0; trial < 3000; ++trial) {
+        const double ang = 2 * M_PI * uni(rng);
+        const Eigen::Vector2d d(std::cos(ang), std::sin(ang));
+        std::set<uint32_t> expected, found;
+        bool near_vertex = false;
+        for (uint32_t k = 0; k < pts.size(); ++k) {
+          const Eigen::Vector2d& a = pts[k];
+          const Eigen::Vector2d& b = pts[next[k]];
+          const Eigen::Vector2d ua = (a - e).normalized(), ub = (b - e).normalized();
+          near_vertex |= std::abs(d.x() * ua.y() - d.y() * ua.x()) < 1e-9 && d.dot(ua) > 0;
+          near_vertex |= std::abs(d.x() * ub.y() - d.y() * ub.x()) < 1e-9 && d.dot(ub) > 0;
+          const int sa = Orient2dSign(e, e + d, a), sb = Orient2dSign(e, e + d, b);
+          if ((sa > 0) == (sb > 0)) continue;
+          const Eigen::Vector2d ab = b - a;
+          const double s = ((a - e).x() * ab.y() - (a - e).y() * ab.x()) / (d.x() * ab.y() - d.y() * ab.x());
+          if (s > 0) expected.insert(100 + k);
+        }
+        if (near_vertex) continue;
+        double key;
+        if (bins.Key(d, key)) {
+          const int b = bins.Bin(key);
+          for (uint32_t i = bins.start[b]; i < bins.start[b + 1]; ++i) {
+            if (epvh::EpipolarBins::Crosses(bins.items[i], key)) found.insert(bins.items[i].face);
+          }
+        }
+        ASSERT_EQ(found, expected) << "polygon " << poly << " epipole " << e.transpose() << " direction "
+                                   << d.transpose();
+        // A half-line that crosses nothing from an epipole is inside iff the epipole is.
+        if (expected.empty() && !bins.sector) {
+          PolygonWithHoles p;
+          p.outer.assign(pts.begin(), pts.begin() + n);
+          p.holes.push_back({hole[0], hole[1], hole[2], hole[3]});
+          EXPECT_EQ(bins.epipole_inside, Contains(p, e));
+        }
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -106,5 +106,31 @@ TEST(Triangulate, RandomStarPolygons) {
   }
 }
 
+// A strictly convex ring takes the fan shortcut: the same triangles, in the
+// same order, as ear clipping cuts (a convex ring with one vertex pushed in
+// takes the general path for comparison: same count, same area).
+TEST(Triangulate, ConvexFanIsEarClippingsOrderAndScratchIsReusable) {
+  std::vector<Eigen::Vector2d> ring;
+  for (int k = 0; k < 9; ++k) ring.emplace_back(std::cos(2 * M_PI * k / 9), std::sin(2 * M_PI * k / 9));
+  const auto tris = TriangulatePolygon({ring});
+  ASSERT_EQ(tris.size(), 7u);
+  for (int k = 0; k < 7; ++k) EXPECT_EQ(tris[k], (std::array<int, 3>{8, k, k + 1}));
+  // Flat rings with reused scratch: a square with a hole, then the 9-gon again.
+  TriangulationScratch scratch;
+  const std::vector<Eigen::Vector2d> flat = {{0, 0}, {4, 0}, {4, 4}, {0, 4}, {1, 1}, {1, 3}, {3, 3}, {3, 1}};
+  const uint32_t start[3] = {0, 4, 8};
+  std::vector<std::array<int, 3>> out;
+  TriangulateRings(flat.data(), start, 2, scratch, out);
+  EXPECT_EQ(out, TriangulatePolygon({{flat.begin(), flat.begin() + 4}, {flat.begin() + 4, flat.end()}}));
+  EXPECT_EQ(out.size(), 8u);
+  const uint32_t start9[2] = {0, 9};
+  out.clear();
+  TriangulateRings(ring.data(), start9, 1, scratch, out);
+  EXPECT_EQ(out, tris);
+  CheckTriangulation({ring});
+  ring[3] *= 0.5;  // reflex vertex: general path
+  CheckTriangulation({ring});
+}
+
 }  // namespace
 }  // namespace hullcast::recon

@@ -1,0 +1,101 @@
+#include "recon/epvh_epipolar.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace hullcast::recon::epvh {
+
+void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vector<uint32_t>& next,
+                       uint32_t first_face, const Eigen::Vector2d& e, EpipolarBins& pb, size_t& collinear) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const uint32_t nf = uint32_t(pts.size());
+  pb.epipole = e;
+  pb.nbins = int(std::clamp<uint32_t>(nf, 8, 8192));
+  pb.sector = false;
+  pb.epipole_inside = false;
+  pb.start.assign(size_t(pb.nbins) + 1, 0);
+  pb.items.clear();
+  if (nf == 0) return;
+  thread_local std::vector<double> keys;
+  keys.resize(nf);
+  // Sector keys when every vertex is strictly in front of the epipole along
+  // the direction to the bounding-box centre, with some margin (the tangent
+  // stays well conditioned).
+  double minx = kInf, miny = kInf, maxx = -kInf, maxy = -kInf;
+  for (const Eigen::Vector2d& p : pts) {
+    minx = std::min(minx, p.x());
+    maxx = std::max(maxx, p.x());
+    miny = std::min(miny, p.y());
+    maxy = std::max(maxy, p.y());
+  }
+  const Eigen::Vector2d c = Eigen::Vector2d(0.5 * (minx + maxx), 0.5 * (miny + maxy)) - e;
+  if (c.norm() > 0) {
+    pb.centre = c.normalized();
+    double lo = kInf, hi = -kInf;
+    bool ok = true;
+    for (uint32_t k = 0; k < nf && ok; ++k) {
+      const Eigen::Vector2d d = pts[k] - e;
+      const double dt = pb.centre.x() * d.x() + pb.centre.y() * d.y();
+      if (!(dt > 1e-3 * d.norm())) {
+        ok = false;
+        break;
+      }
+      keys[k] = (pb.centre.x() * d.y() - pb.centre.y() * d.x()) / dt;
+      lo = std::min(lo, keys[k]);
+      hi = std::max(hi, keys[k]);
+    }
+    if (ok && hi - lo < 1e3) {
+      pb.sector = true;
+      pb.lo = lo;
+      pb.hi = hi;
+      pb.scale = pb.nbins / std::max(hi - lo, 1e-300);
+    }
+  }
+  if (!pb.sector) {
+    pb.scale = pb.nbins / 4.0;
+    for (uint32_t k = 0; k < nf; ++k) keys[k] = PseudoAngle(pts[k].x() - e.x(), pts[k].y() - e.y());
+    // A half-line from an epipole inside the silhouette that crosses no edge
+    // lies inside it (crossing-number test of the epipole itself).
+    bool in = false;
+    for (uint32_t k = 0; k < nf; ++k) {
+      const Eigen::Vector2d& a = pts[k];
+      const Eigen::Vector2d& b = pts[next[k]];
+      if ((a.y() > e.y()) != (b.y() > e.y())) {
+        const double x = a.x() + (e.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+        if (e.x() < x) in = !in;
+      }
+    }
+    pb.epipole_inside = in;
+  }
+  // Bin ranges of each edge (two passes: count, then fill).
+  auto for_bins = [&](uint32_t k, auto&& fn) {
+    const double ka = keys[k], kb = keys[next[k]];
+    const double lo = std::min(ka, kb), hi = std::max(ka, kb);
+    const int b0 = pb.Bin(lo), b1 = pb.Bin(hi);
+    if (!pb.sector && hi - lo > 2.0) {  // the arc through key 0 (4)
+      for (int b = b1; b < pb.nbins; ++b) fn(b);
+      for (int b = 0; b <= b0; ++b) fn(b);
+    } else {
+      for (int b = b0; b <= b1; ++b) fn(b);
+    }
+  };
+  for (uint32_t k = 0; k < nf; ++k) {
+    if (keys[k] == keys[next[k]]) {
+      ++collinear;  // on a line through the epipole: never crossed
+      continue;
+    }
+    for_bins(k, [&](int b) { ++pb.start[b + 1]; });
+  }
+  for (int b = 1; b <= pb.nbins; ++b) pb.start[b] += pb.start[b - 1];
+  pb.items.resize(pb.start[pb.nbins]);
+  thread_local std::vector<uint32_t> fill;
+  fill.assign(pb.start.begin(), pb.start.end() - 1);
+  for (uint32_t k = 0; k < nf; ++k) {
+    const double ka = keys[k], kb = keys[next[k]];
+    if (ka == kb) continue;
+    const EpipolarItem item{ka, kb, first_face + k, uint32_t(!pb.sector && std::abs(ka - kb) > 2.0)};
+    for_bins(k, [&](int b) { pb.items[fill[b]++] = item; });
+  }
+}
+
+}  // namespace hullcast::recon::epvh
