@@ -158,13 +158,29 @@ bool ClipToBox(Eigen::Vector2d& p, Eigen::Vector2d& q, double x0, double y0, dou
 template <typename Fn>
 void EdgeGrid::ForCellsAlong(const Eigen::Vector2d& p0, const Eigen::Vector2d& q0, Fn&& fn) const {
   if (nx == 0) return;
+  constexpr double kSlack = 1e-6;
+  {
+    // A segment no longer than a cell inside the grid is covered by the
+    // cells of its bounding box (the single-piece case below, without the
+    // clipping): most walks project to a few pixels.
+    const double fx0 = (std::min(p0.x(), q0.x()) - x0) / cell - kSlack;
+    const double fx1 = (std::max(p0.x(), q0.x()) - x0) / cell + kSlack;
+    const double fy0 = (std::min(p0.y(), q0.y()) - y0) / cell - kSlack;
+    const double fy1 = (std::max(p0.y(), q0.y()) - y0) / cell + kSlack;
+    if (fx0 >= 0 && fy0 >= 0 && fx1 < nx && fy1 < ny && fx1 - fx0 <= 1 && fy1 - fy0 <= 1) {
+      const int cx0 = int(fx0), cx1 = int(fx1), cy0 = int(fy0), cy1 = int(fy1);
+      for (int y = cy0; y <= cy1; ++y) {
+        for (int x = cx0; x <= cx1; ++x) fn(y * nx + x);
+      }
+      return;
+    }
+  }
   Eigen::Vector2d p = p0, q = q0;
   if (!ClipToBox(p, q, x0, y0, x0 + nx * cell, y0 + ny * cell)) return;
   const double len = (q - p).norm();
   const int pieces = std::max(1, int(std::ceil(len / cell)));
   int last[4] = {-1, -1, -1, -1};  // recently emitted cells (consecutive pieces overlap)
   int nlast = 0;
-  constexpr double kSlack = 1e-6;
   for (int k = 0; k < pieces; ++k) {
     const Eigen::Vector2d a = p + (q - p) * (double(k) / pieces);
     const Eigen::Vector2d b = p + (q - p) * (double(k + 1) / pieces);
