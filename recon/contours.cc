@@ -19,6 +19,8 @@ Status ContourOptions::Validate() const {
   if (!(min_component_area_px >= 0.0)) return InvalidArgumentError("min_component_area_px must be >= 0");
   if (!(min_hole_area_px >= 0.0)) return InvalidArgumentError("min_hole_area_px must be >= 0");
   if (threshold < 0 || threshold > 254) return InvalidArgumentError("threshold must be in [0, 254]");
+  if (!(outward_offset_px >= 0.0 && outward_offset_px < 0.5))
+    return InvalidArgumentError("outward_offset_px must be in [0, 0.5)");
   return Status::Ok();
 }
 
@@ -83,7 +85,7 @@ inline void StartCorner(int px, int py, int d, int& cx, int& cy) {
   }
 }
 
-std::vector<RawLoop> TraceCracks(const Padded& img) {
+std::vector<RawLoop> TraceCracks(const Padded& img, double offset) {
   const int w = img.w(), h = img.h();
   std::vector<uint8_t> visited(size_t(w) * h, 0);  // bit d: crack on side d traced
   std::vector<RawLoop> loops;
@@ -102,7 +104,14 @@ std::vector<RawLoop> TraceCracks(const Padded& img) {
         do {
           visited[size_t(ly) * w + lx] |= uint8_t(1 << d);
           const int ex = cx + kDx[d], ey = cy + kDy[d];
-          loop.points.emplace_back(cx + 0.5 * kDx[d] - 1.5, cy + 0.5 * kDy[d] - 1.5);
+          // Crack midpoint, moved `offset` towards the background pixel across
+          // it (outward normal (dy, -dx): the background lies on the right).
+          // Cracks on the image border stay on it (EPVH recognises them there).
+          int bx, by;
+          RightPixel(cx, cy, d, bx, by);
+          const bool on_border = bx == 0 || by == 0 || bx == w - 1 || by == h - 1;
+          const double o = on_border ? 0.0 : offset;
+          loop.points.emplace_back(cx + 0.5 * kDx[d] - 1.5 + o * kDy[d], cy + 0.5 * kDy[d] - 1.5 - o * kDx[d]);
           loop.crack_area += 0.5 * (double(cx) * ey - double(ex) * cy);
           // 8-connected foreground: turn right into a diagonal foreground pixel,
           // else go straight, else turn left.
@@ -134,8 +143,13 @@ double PointSegmentDistance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
 }
 
 // Douglas–Peucker on the open chain pts[first..last] (indices modulo n), keeps[]
-// marks retained points. Iterative to bound the stack on long contours.
-void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol2, std::vector<uint8_t>& keep) {
+// marks retained points. One-sided tolerances: the foreground lies on the left
+// of the chain (core/polygon.h), and a chord may pass at most `tol_in` inside a
+// point of the chain (the point on its right: the polygon loses area there)
+// and at most `tol_out` outside one (the point on its left). Iterative to bound
+// the stack on long contours.
+void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol_in, double tol_out,
+                    std::vector<uint8_t>& keep) {
   const size_t n = pts.size();
   std::vector<std::pair<size_t, size_t>> stack{{first, last}};
   while (!stack.empty()) {
@@ -143,17 +157,26 @@ void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol2, std
     stack.pop_back();
     const size_t span = (b + n - a) % n;
     if (span < 2) continue;
-    double best = -1.0;
+    const Eigen::Vector2d& pa = pts[a];
+    const Eigen::Vector2d ab = pts[b] - pa;
+    const double len = ab.norm();
+    double best = 0.0;
     size_t best_i = a;
     for (size_t k = 1; k < span; ++k) {
       const size_t i = (a + k) % n;
-      const double d2 = PointSegmentDistance2(pts[i], pts[a], pts[b]);
-      if (d2 > best) {
-        best = d2;
+      const Eigen::Vector2d ap = pts[i] - pa;
+      // Signed distance, positive on the left; beyond the chord's ends the
+      // distance to the nearer end (with the side of the line).
+      const double side = ab.x() * ap.y() - ab.y() * ap.x();
+      double dist = std::sqrt(PointSegmentDistance2(pts[i], pa, pts[b]));
+      if (len > 0 && side < 0) dist = -dist;
+      const double excess = dist >= 0 ? dist - tol_out : -dist - tol_in;
+      if (excess > best) {
+        best = excess;
         best_i = i;
       }
     }
-    if (best > tol2) {
+    if (best > 0) {
       keep[best_i] = 1;
       stack.push_back({a, best_i});
       stack.push_back({best_i, b});
@@ -196,11 +219,62 @@ int BorderSides(const Eigen::Vector2d& p, int width, int height) {
   return m;
 }
 
-Ring Simplify(const Ring& raw, double tol, int width, int height) {
+// Moves every edge of the simplified ring (its kept points, indices into
+// `base`) outwards until no point of `base` between its ends lies outside it,
+// and joins consecutive moved edges at their lines' intersection (a bevel of
+// two points where that would reach far out, at needle-sharp corners). So the
+// simplified polygon contains the traced one, locally, with the same number of
+// vertices; it lies at most the simplification tolerance outside it.
+Ring PushOut(const Ring& base, const std::vector<size_t>& kept) {
+  const size_t m = kept.size(), n = base.size();
+  std::vector<Eigen::Vector2d> dir(m), nrm(m);
+  std::vector<double> shift(m, 0.0);
+  for (size_t e = 0; e < m; ++e) {
+    const size_t i = kept[e], j = kept[(e + 1) % m];
+    const Eigen::Vector2d& a = base[i];
+    const Eigen::Vector2d ab = base[j] - a;
+    const double len = ab.norm();
+    dir[e] = len > 0 ? Eigen::Vector2d(ab / len) : Eigen::Vector2d(1, 0);
+    nrm[e] = Eigen::Vector2d(dir[e].y(), -dir[e].x());  // the background side (the right)
+    if (!(len > 0)) continue;
+    for (size_t k = (i + 1) % n; k != j; k = (k + 1) % n) shift[e] = std::max(shift[e], (base[k] - a).dot(nrm[e]));
+  }
+  Ring out;
+  out.reserve(m + 8);
+  for (size_t e = 0; e < m; ++e) {
+    const size_t f = (e + m - 1) % m;  // the edge ending at kept[e]
+    const Eigen::Vector2d& v = base[kept[e]];
+    if (shift[e] == 0 && shift[f] == 0) {
+      out.push_back(v);
+      continue;
+    }
+    const Eigen::Vector2d p = v + shift[f] * nrm[f], q = v + shift[e] * nrm[e];
+    const double den = dir[f].x() * dir[e].y() - dir[f].y() * dir[e].x();
+    bool mitred = false;
+    if (std::abs(den) > 1e-6) {
+      // p + s dir[f] = q + t dir[e]
+      const Eigen::Vector2d pq = q - p;
+      const double sf = (pq.x() * dir[e].y() - pq.y() * dir[e].x()) / den;
+      const Eigen::Vector2d x = p + sf * dir[f];
+      if ((x - v).norm() <= 2.0 * std::max(shift[e], shift[f]) + 1e-9) {
+        out.push_back(x);
+        mitred = true;
+      }
+    }
+    if (!mitred) {
+      out.push_back(p);
+      if ((q - p).squaredNorm() > 0) out.push_back(q);
+    }
+  }
+  return out;
+}
+
+Ring Simplify(const Ring& raw, double tol, bool contain, int width, int height) {
   if (raw.size() <= 3) return raw;
   Ring base = RemoveCollinear(raw);
   if (tol <= 0.0 || base.size() <= 3) return base;
   const size_t n = base.size();
+  std::vector<uint8_t> keep(n, 0);
   // Border runs must stay exactly on the border (EPVH recognises and pushes
   // them out): anchor every point where the run starts, ends or turns a corner.
   std::vector<size_t> anchors;
@@ -212,36 +286,33 @@ Ring Simplify(const Ring& raw, double tol, int width, int height) {
     }
   }
   if (anchors.size() >= 2) {
-    std::vector<uint8_t> keep(n, 0);
     for (size_t a : anchors) keep[a] = 1;
     for (size_t k = 0; k < anchors.size(); ++k) {
-      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol * tol, keep);
+      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol, tol, keep);
     }
-    Ring out;
-    for (size_t i = 0; i < n; ++i) {
-      if (keep[i]) out.push_back(base[i]);
+  } else {
+    // Anchor the closed ring at point 0 and the point farthest from it.
+    size_t far = 0;
+    double far_d = -1;
+    for (size_t i = 1; i < n; ++i) {
+      const double d = (base[i] - base[0]).squaredNorm();
+      if (d > far_d) {
+        far_d = d;
+        far = i;
+      }
     }
-    return out.size() >= 3 ? out : base;
+    keep[0] = keep[far] = 1;
+    DouglasPeucker(base, 0, far, tol, tol, keep);
+    DouglasPeucker(base, far, 0, tol, tol, keep);
   }
-  // Anchor the closed ring at point 0 and the point farthest from it.
-  size_t far = 0;
-  double far_d = -1;
-  for (size_t i = 1; i < n; ++i) {
-    const double d = (base[i] - base[0]).squaredNorm();
-    if (d > far_d) {
-      far_d = d;
-      far = i;
-    }
-  }
-  std::vector<uint8_t> keep(n, 0);
-  keep[0] = keep[far] = 1;
-  DouglasPeucker(base, 0, far, tol * tol, keep);
-  DouglasPeucker(base, far, 0, tol * tol, keep);
-  Ring out;
+  std::vector<size_t> kept;
   for (size_t i = 0; i < n; ++i) {
-    if (keep[i]) out.push_back(base[i]);
+    if (keep[i]) kept.push_back(i);
   }
-  if (out.size() < 3) return base;
+  if (kept.size() < 3) return base;
+  if (contain) return PushOut(base, kept);
+  Ring out;
+  for (size_t i : kept) out.push_back(base[i]);
   return out;
 }
 
@@ -354,7 +425,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
   Stopwatch watch;
   Contours result;
   Padded padded(mask, options.threshold);
-  std::vector<RawLoop> loops = TraceCracks(padded);
+  std::vector<RawLoop> loops = TraceCracks(padded, options.outward_offset_px);
 
   // Component of each loop and component areas (8-connected foreground).
   cv::Mat fg(padded.h(), padded.w(), CV_8U, padded.data());
@@ -406,7 +477,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
       ring_owner.push_back({p, h + 1});
     }
   }
-  for (auto& r : refs) r.ring = Simplify(r.raw->points, r.tol, mask.width, mask.height);
+  for (auto& r : refs) r.ring = Simplify(r.raw->points, r.tol, options.contain_traced, mask.width, mask.height);
   for (int round = 0; round < 8; ++round) {
     std::vector<const Ring*> ptrs;
     for (auto& r : refs) ptrs.push_back(&r.ring);
@@ -417,7 +488,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
       any = true;
       ++result.summary.refined_rings;
       refs[i].tol = round >= 6 ? 0.0 : refs[i].tol * 0.5;
-      refs[i].ring = Simplify(refs[i].raw->points, refs[i].tol, mask.width, mask.height);
+      refs[i].ring = Simplify(refs[i].raw->points, refs[i].tol, options.contain_traced, mask.width, mask.height);
     }
     if (!any) break;
   }

@@ -4,10 +4,14 @@
 //
 // The boundary is traced along pixel cracks (the edges between a foreground and
 // a background pixel) and each crack contributes its midpoint, i.e. the 0.5
-// iso-line of the mask as marching squares would give it. A polygon through
-// these points passes half-way between inside and outside pixel centres, so a
-// hull that reprojects onto it rasterises back to the mask. Foreground is
-// 8-connected (diagonal pixels belong to one object), background 4-connected.
+// iso-line of the mask as marching squares would give it, moved a little
+// towards the background pixel (outward_offset_px): the true outline of a
+// pixel-centre-sampled mask lies anywhere between the foreground and the
+// background centres, and a contour inside it cuts the truth out of the hull.
+// The polygon still separates inside from outside pixel centres, so a hull that
+// reprojects onto it rasterises back to the mask. Simplification is
+// Douglas–Peucker (optionally one-sided: contain_traced). Foreground is 8-connected (diagonal pixels belong to one object),
+// background 4-connected.
 #pragma once
 
 #include <vector>
@@ -25,6 +29,22 @@ struct ContourOptions {
   // silhouette discretisation that drives mesh size and accuracy. 0 keeps every
   // crack midpoint (collinear points are still merged).
   double simplify_tolerance_px = 0.5;
+  // One-sided simplification: after Douglas–Peucker each simplified edge is
+  // moved outwards until it holds every traced point between its ends, so the
+  // contour never cuts into the traced outline (it may lie up to the tolerance
+  // outside it). Off by default: measured on the truth scenes (issue 4) it
+  // costs more than it gives: +26..48 % contour vertices (dino 5,682 → 6,671),
+  // hull IoU against the true masks down to 0.986 on juggle (bulges over
+  // background pixel centres in concave bends), truth error 0.879 → 0.854 px.
+  bool contain_traced = false;
+  // Each crack midpoint is moved this far towards the background pixel across
+  // the crack. The true outline of a pixel-centre-sampled mask runs anywhere
+  // between the foreground and the background centres, i.e. up to 0.5 px
+  // outside the midpoints; a contour inside the truth shrinks every cone and
+  // the hull misses truth (issue 4: every true vertex within 0.5 px). Below
+  // 0.5 the background centres stay outside (on a 45° staircase they are
+  // 0.354 px beyond the midpoints), so the contour still rasterises to the mask.
+  double outward_offset_px = 0.3;
   // Connected foreground components with fewer pixels are dropped (noise).
   double min_component_area_px = 0.0;
   // Holes with fewer pixels are filled.

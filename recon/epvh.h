@@ -18,7 +18,8 @@
 //
 // Objects cut by an image border: border edges of a silhouette are pushed far
 // outside the image (the border is not an outline), so no hull face lies on it;
-// the views that see the object whole close the hull.
+// the views that see the object whole close the hull (recon/view_cone.h; with
+// EpvhOptions::free_outside_image a camera frees all it does not see).
 #pragma once
 
 #include <string>
@@ -43,11 +44,20 @@ struct EpvhOptions {
   // Deterministic per-vertex offset (pixels) that breaks exact coincidences
   // of lattice-aligned contour points; 0 disables it.
   double jitter_px = 1e-4;
-  // Border edges are pushed outwards by this multiple of max(width, height).
+  // Border edges are pushed outwards by this multiple of max(width, height);
+  // with free_outside_image, the margin box lies this far beyond the border.
   double border_margin = 1.0;
   // A view whose silhouette is empty constrains nothing (the object left its
-  // field of view, or the camera failed) instead of emptying the hull.
+  // field of view, or the camera failed) instead of emptying the hull (or,
+  // with free_outside_image, carving its frustum).
   bool skip_empty_views = true;
+  // A camera constrains only what it sees (recon/view_cone.h): a view cut by
+  // the border frees all that lies beyond the sides it is cut by, and an empty
+  // view carves its frustum (with skip_empty_views false). Off by default: the
+  // cones stay in front of each camera, so a camera centre can end up inside
+  // the hull, which EPVH does not handle (stress test: 89 % closed+manifold).
+  // Off: border runs are pushed out over their own span only.
+  bool free_outside_image = false;
   // Walks that leave the box of the viewing edges, scaled by this factor about
   // its centre, are unbounded (a degenerate rig): counted, the edge dropped.
   double walk_bound_scale = 4.0;

@@ -2,13 +2,334 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "recon/contours.h"
 
 namespace hullcast::recon {
+namespace {
 
-ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index,
-                       uint32_t first_face, const EpvhOptions& opt) {
+// Position along the boundary of the rectangle [x0, x0 + W] × [y0, y0 + H],
+// increasing in the direction a hole runs (negative orientation,
+// core/polygon.h): down the left side, right along the bottom, up the right
+// side, left along the top. Range [0, 2(W+H)).
+struct BorderParam {
+  double x0, y0, W, H;
+  double Perimeter() const { return 2 * (W + H); }
+  double Of(const Eigen::Vector2d& p) const {
+    const double x = std::clamp(p.x() - x0, 0.0, W), y = std::clamp(p.y() - y0, 0.0, H);
+    const double dl = x, db = H - y, dr = W - x, dt = y;  // distances to each side
+    const double m = std::min({dl, db, dr, dt});
+    double s;
+    if (m == dl) {
+      s = y;
+    } else if (m == db) {
+      s = H + x;
+    } else if (m == dr) {
+      s = H + W + (H - y);
+    } else {
+      s = 2 * H + W + (W - x);
+    }
+    return s >= Perimeter() ? s - Perimeter() : s;
+  }
+  Eigen::Vector2d At(double s) const {
+    const double P = Perimeter();
+    s = std::fmod(std::fmod(s, P) + P, P);
+    if (s <= H) return {x0, y0 + s};
+    if (s <= H + W) return {x0 + s - H, y0 + H};
+    if (s <= 2 * H + W) return {x0 + W, y0 + H - (s - H - W)};
+    return {x0 + W - (s - 2 * H - W), y0};
+  }
+};
+
+// Appends the boundary of `bp` from parameter s0 forwards to s1 (exclusive of
+// both ends): the corners in between, and intermediate points every `step`
+// pixels inside `image` when the border will be undistorted (curved then).
+void AppendBorder(const BorderParam& bp, double s0, double s1, double step, const BorderParam& image, Ring& out) {
+  const double P = bp.Perimeter();
+  double len = s1 - s0;
+  if (len < 0) len += P;
+  const double corners[4] = {0, bp.H, bp.H + bp.W, 2 * bp.H + bp.W};
+  std::vector<double> at;
+  for (double c : corners) {
+    double d = c - s0;
+    if (d < 0) d += P;
+    if (d > 0 && d < len) at.push_back(d);
+  }
+  if (step > 0) {
+    for (double d = step; d < len; d += step) {
+      const Eigen::Vector2d q = bp.At(s0 + d);
+      if (q.x() >= image.x0 && q.x() <= image.x0 + image.W && q.y() >= image.y0 && q.y() <= image.y0 + image.H)
+        at.push_back(d);
+    }
+  }
+  std::sort(at.begin(), at.end());
+  for (double d : at) out.push_back(bp.At(s0 + d));
+}
+
+// Which image border lines (bit mask: left 1, right 2, top 4, bottom 8) a
+// point lies on, as recon/contours.h BorderEdges decides.
+int Sides(const Eigen::Vector2d& p, int W, int H, double tol) {
+  int m = 0;
+  if (std::abs(p.x() + 0.5) <= tol) m |= 1;
+  if (std::abs(p.x() - (W - 0.5)) <= tol) m |= 2;
+  if (std::abs(p.y() + 0.5) <= tol) m |= 4;
+  if (std::abs(p.y() - (H - 0.5)) <= tol) m |= 8;
+  return m;
+}
+
+// Simulation of simplicity, geometrically: contour vertices sit on a lattice
+// (crack midpoints, image corners), so rays of different cameras meet exactly
+// more often than chance (e.g. coplanar centres, points on an epipolar line). A
+// deterministic sub-micro-pixel offset per vertex (seeded by the camera and
+// the vertex's face index) removes those coincidences without visible change.
+void Jitter(Ring& ring, uint32_t camera_index, uint32_t first_face, double px) {
+  if (!(px > 0)) return;
+  for (size_t k = 0; k < ring.size(); ++k) {
+    uint64_t h = (uint64_t(camera_index) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(first_face + k) * 0xBF58476D1CE4E5B9ull);
+    h ^= h >> 31;
+    h *= 0x94D049BB133111EBull;
+    h ^= h >> 29;
+    const double jx = (double(h & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * px;
+    const double jy = (double((h >> 20) & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * px;
+    ring[k] += Eigen::Vector2d(jx, jy);
+  }
+}
+
+// A hole must lie inside its outer ring (core/polygon.h). One that does not
+// (an invalid silhouette) would turn the cone inside out around it: walks then
+// run through empty space. Sampled vertices decide.
+bool HoleInsideOuter(const Ring& outer, const Ring& hole) {
+  PolygonWithHoles outer_only;
+  outer_only.outer = outer;
+  const size_t step = std::max<size_t>(1, hole.size() / 8);
+  for (size_t k = 0; k < hole.size(); k += step) {
+    if (!Contains(outer_only, hole[k])) return false;
+  }
+  return true;
+}
+
+// Why these rings (issue 4). A camera constrains only what it sees: a point
+// is outside its cone only when it lies in front of the camera, projects inside
+// the image and there onto background (voxel carving's rule). So the cone is
+// (silhouette cone) ∪ (complement of the image frustum). In the image plane,
+// with "everything outside the image" stood in for by a margin box far beyond
+// the border:
+//
+//     cone polygon = margin box − (image rectangle − silhouette)
+//
+// i.e. the margin box (outer ring) with the in-image background regions as
+// holes, and the silhouettes that do not touch the border as islands in them
+// (with their own holes). A silhouette cut by the border merges with the margin
+// region; its border runs vanish, so no hull face can lie on them (METHODS.md),
+// and the body beyond the border is free whatever the span of the border run.
+// Faces on the frustum's planes appear only where the camera sees background
+// right at its border. An empty view carves its whole frustum.
+//
+// What EPVH's cones (each in one image plane) cannot follow, and what is done
+// instead:
+//  * Behind or far beside a camera: the margin box keeps each pyramid under
+//    180° (border_margin × max(W, H) beyond the image: about 80° off-axis at
+//    the default), so what lies beside or behind a camera stays outside its
+//    cone. Freeing it needs cones that are complements (behind the camera =
+//    inside), a change to EPVH's ray and walk clipping, not to these rings.
+//  * The free outside is limited to what the silhouettes need. A view that
+//    sees every object whole (no silhouette touches its border) keeps its
+//    plain silhouette cone, and a view cut by the border frees only the strips
+//    beyond the sides it is cut by (the rectangle's other sides sit at the
+//    margin). Freeing the whole outside of every view lets unobserved space
+//    around the camera centres into the hull: a camera centre inside the hull
+//    is degenerate for EPVH (its viewing edges start there); dino gave 33
+//    components instead of 1, the stress test 89 % closed instead of 100 %.
+ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index, uint32_t first_face,
+                     const EpvhOptions& opt) {
+  ViewCone cone;
+  const bool empty = VertexCount(silhouette) == 0;
+  if (empty && opt.skip_empty_views) {
+    cone.constrains = false;
+    return cone;
+  }
+  const bool distorted = !camera.distortion.IsZero();
+  const int W = camera.width, H = camera.height;
+  const bool has_image = W > 0 && H > 0;
+  const BorderParam image{-0.5, -0.5, double(W), double(H)};
+  const double margin = opt.border_margin * std::max(W, H);
+  int touched = 0;  // image sides a silhouette is cut by
+  const double border_step = distorted ? 16.0 : 0.0;
+
+  // Rings in distorted pixel coordinates, before undistortion and jitter.
+  std::vector<Ring> rings;
+  struct Chain {
+    Ring points;         // a run of non-border edges, from border to border
+    double s_start = 0, s_end = 0;
+  };
+  std::vector<Chain> chains;
+  bool covers_image = false;  // a silhouette ring runs along the whole border
+  for (const PolygonWithHoles& poly : silhouette) {
+    for (size_t r = 0; r <= poly.holes.size(); ++r) {
+      const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
+      if (src.size() < 3) continue;
+      if (r > 0 && poly.outer.size() >= 3) {
+        if (!HoleInsideOuter(poly.outer, src)) {  // ignored and counted
+          ++cone.invalid_holes;
+          continue;
+        }
+      }
+      Ring ring = src;
+      if ((SignedArea(ring) > 0) != (r == 0)) Reverse(ring);
+      std::vector<bool> border(ring.size(), false);
+      if (r == 0 && has_image) border = BorderEdges(ring, W, H, opt.border_tolerance_px);
+      const size_t m = ring.size();
+      size_t nborder = 0;
+      for (size_t k = 0; k < m; ++k) {
+        if (!border[k]) continue;
+        ++nborder;
+        touched |= Sides(ring[k], W, H, opt.border_tolerance_px) | Sides(ring[(k + 1) % m], W, H, opt.border_tolerance_px);
+      }
+      cone.border_edges += nborder;
+      if (nborder == 0) {
+        rings.push_back(std::move(ring));
+        continue;
+      }
+      if (nborder == m) {
+        // Border edges only: the ring follows the border all round (the
+        // object fills the image), or cuts a corner (a sliver the camera
+        // does not resolve). Either way no background lies on its inside.
+        covers_image |= SignedArea(ring) > 0.5 * W * H;
+        continue;
+      }
+      // Runs of non-border edges; each starts and ends on the border.
+      size_t k0 = 0;
+      while (!border[(k0 + m - 1) % m] || border[k0]) k0 = (k0 + 1) % m;  // first edge of a run
+      for (size_t n = 0; n < m;) {
+        const size_t k = (k0 + n) % m;
+        if (border[k]) {
+          ++n;
+          continue;
+        }
+        Chain ch;
+        size_t e = k;
+        ch.points.push_back(ring[k]);
+        while (!border[e % m] && n < m) {
+          ch.points.push_back(ring[(e + 1) % m]);
+          ++e;
+          ++n;
+        }
+        chains.push_back(std::move(ch));
+      }
+    }
+  }
+
+  // A view that sees every object whole (no silhouette touches the border)
+  // keeps its plain silhouette cone, and a view cut by the border frees only
+  // what lies beyond the sides it is cut by (see the comment above).
+  const bool frame = has_image && (empty || !chains.empty() || covers_image);
+  // The background rectangle: the image, its sides that no silhouette touches
+  // moved out to (just inside) the margin box: so the cone polygon, margin box
+  // minus (rectangle minus silhouettes), is the silhouettes plus the strips
+  // beyond the touched sides (an empty view: all of the outside).
+  const double far = 0.999 * margin;
+  const bool all_sides = empty || covers_image;
+  const double left = (all_sides || touched & 1) ? -0.5 : -0.5 - far;
+  const double right = (all_sides || touched & 2) ? W - 0.5 : W - 0.5 + far;
+  const double top = (all_sides || touched & 4) ? -0.5 : -0.5 - far;
+  const double bottom = (all_sides || touched & 8) ? H - 0.5 : H - 0.5 + far;
+  const BorderParam bp{left, top, right - left, bottom - top};
+  // Background rings (background on the right of each, i.e. holes): a chain
+  // in the silhouette's own direction (foreground on its left), then the
+  // rectangle forwards (the outside on its left) to the start of the nearest
+  // chain, and so on until the ring closes.
+  if (frame && !covers_image) {
+    if (chains.empty()) {
+      Ring rect;
+      AppendBorder(bp, 0, bp.Perimeter(), border_step, image, rect);
+      rect.insert(rect.begin(), bp.At(0));
+      rings.push_back(std::move(rect));
+    } else {
+      for (Chain& ch : chains) {
+        ch.s_start = bp.Of(ch.points.front());
+        ch.s_end = bp.Of(ch.points.back());
+      }
+      std::vector<bool> used(chains.size(), false);
+      for (size_t c0 = 0; c0 < chains.size(); ++c0) {
+        if (used[c0]) continue;
+        Ring hole;
+        size_t c = c0;
+        for (size_t guard = 0; guard <= chains.size(); ++guard) {
+          used[c] = true;
+          hole.insert(hole.end(), chains[c].points.begin(), chains[c].points.end());
+          // The chain start nearest forwards along the rectangle.
+          size_t best = c0;
+          double best_d = std::numeric_limits<double>::infinity();
+          for (size_t d = 0; d < chains.size(); ++d) {
+            double dist = chains[d].s_start - chains[c].s_end;
+            if (dist < 0) dist += bp.Perimeter();
+            if (dist < best_d) {
+              best_d = dist;
+              best = d;
+            }
+          }
+          AppendBorder(bp, chains[c].s_end, chains[c].s_end + best_d, border_step, image, hole);
+          c = best;
+          if (used[c]) break;
+        }
+        rings.push_back(std::move(hole));
+      }
+    }
+  }
+
+  // Undistort. Points far outside the image (the moved-out sides) are placed
+  // in undistorted coordinates around the undistorted image border (the
+  // distortion model means nothing out there), as is the margin box.
+  Eigen::Vector2d lo(-0.5, -0.5), hi(W - 0.5, H - 0.5);
+  if (distorted && has_image) {
+    Ring border;
+    AppendBorder(image, 0, image.Perimeter(), 16.0, image, border);
+    border.push_back(image.At(0));
+    for (auto& p : border) {
+      const Eigen::Vector2d u = camera.UndistortPixel(p);
+      lo = lo.cwiseMin(u);
+      hi = hi.cwiseMax(u);
+    }
+  }
+  for (auto& ring : rings) {
+    for (auto& p : ring) {
+      const bool far_l = p.x() < -1.5, far_r = p.x() > W + 0.5, far_t = p.y() < -1.5, far_b = p.y() > H + 0.5;
+      if (!(far_l || far_r || far_t || far_b)) {
+        if (distorted) p = camera.UndistortPixel(p);
+        continue;
+      }
+      const Eigen::Vector2d in(std::clamp(p.x(), -0.5, W - 0.5), std::clamp(p.y(), -0.5, H - 0.5));
+      const Eigen::Vector2d u = distorted ? camera.UndistortPixel(in) : in;
+      p = Eigen::Vector2d(far_l ? lo.x() - far : far_r ? hi.x() + far : u.x(), far_t ? lo.y() - far : far_b ? hi.y() + far : u.y());
+    }
+  }
+  if (frame) {
+    rings.insert(rings.begin(), Ring{{lo.x() - margin, lo.y() - margin}, {hi.x() + margin, lo.y() - margin},
+                                     {hi.x() + margin, hi.y() + margin}, {lo.x() - margin, hi.y() + margin}});
+  }
+
+  uint32_t next_face = first_face;
+  for (size_t i = 0; i < rings.size(); ++i) {
+    Ring& ring = rings[i];
+    Jitter(ring, camera_index, next_face, opt.jitter_px);
+    // Drop repeated points; keep the orientation the ring was built with.
+    Ring clean;
+    for (const auto& p : ring) {
+      if (clean.empty() || (p - clean.back()).squaredNorm() > 0) clean.push_back(p);
+    }
+    while (clean.size() > 1 && clean.front() == clean.back()) clean.pop_back();
+    if (clean.size() < 3) continue;
+    next_face += uint32_t(clean.size());
+    cone.rings.push_back(std::move(clean));
+  }
+  return cone;
+}
+
+// Border runs pushed out perpendicular to the border over their own span
+// (EpvhOptions::free_outside_image = false).
+ViewCone PushedOutCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index, uint32_t first_face,
+                       const EpvhOptions& opt) {
   ViewCone cone;
   if (VertexCount(silhouette) == 0) {
     cone.constrains = !opt.skip_empty_views;  // constraining with no faces: the hull is empty
@@ -23,16 +344,7 @@ ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint3
       const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
       if (src.size() < 3) continue;
       if (r > 0 && poly.outer.size() >= 3) {
-        // A hole must lie inside its outer ring (core/polygon.h). One that
-        // does not (an invalid silhouette) would turn the cone inside out
-        // around it: walks then run through empty space. Sampled vertices
-        // decide; the hole is ignored and counted.
-        PolygonWithHoles outer_only;
-        outer_only.outer = poly.outer;
-        bool inside = true;
-        const size_t step = std::max<size_t>(1, src.size() / 8);
-        for (size_t k = 0; k < src.size() && inside; k += step) inside = Contains(outer_only, src[k]);
-        if (!inside) {
+        if (!HoleInsideOuter(poly.outer, src)) {  // ignored and counted
           ++cone.invalid_holes;
           continue;
         }
@@ -53,22 +365,7 @@ ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint3
       if (distorted) {
         for (auto& p : ring) p = camera.UndistortPixel(p);
       }
-      if (opt.jitter_px > 0) {
-        // Simulation of simplicity, geometrically: contour vertices sit on a
-        // lattice (crack midpoints), so rays of different cameras meet exactly
-        // more often than chance (e.g. coplanar centres, points on an epipolar
-        // line). A deterministic sub-micro-pixel offset per vertex removes
-        // those coincidences without visible change.
-        for (size_t k = 0; k < ring.size(); ++k) {
-          uint64_t h = (uint64_t(camera_index) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(next_face + k) * 0xBF58476D1CE4E5B9ull);
-          h ^= h >> 31;
-          h *= 0x94D049BB133111EBull;
-          h ^= h >> 29;
-          const double jx = (double(h & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * opt.jitter_px;
-          const double jy = (double((h >> 20) & 0xFFFFF) / double(0xFFFFF) - 0.5) * 2 * opt.jitter_px;
-          ring[k] += Eigen::Vector2d(jx, jy);
-        }
-      }
+      Jitter(ring, camera_index, next_face, opt.jitter_px);
       // Push border runs outwards: b1, b1', ..., bk', bk (see recon/epvh.h).
       Ring out;
       const size_t m = ring.size();
@@ -109,6 +406,82 @@ ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint3
     }
   }
   return cone;
+}
+
+}  // namespace
+
+ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index,
+                       uint32_t first_face, const EpvhOptions& opt) {
+  return opt.free_outside_image ? FrustumCone(camera, silhouette, camera_index, first_face, opt)
+                                : PushedOutCone(camera, silhouette, camera_index, first_face, opt);
+}
+
+size_t DropUnseenComponents(const std::vector<Camera>& cameras, TriangleMesh& mesh, double inset_px) {
+  const size_t nv = mesh.num_vertices();
+  if (mesh.faces.empty()) return 0;
+  std::vector<uint32_t> parent(nv);
+  for (uint32_t i = 0; i < nv; ++i) parent[i] = i;
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const Triangle& t : mesh.faces) {
+    parent[find(t[0].value)] = find(t[1].value);
+    parent[find(t[1].value)] = find(t[2].value);
+  }
+  auto seen = [&](const Eigen::Vector3d& X) {
+    for (const Camera& cam : cameras) {
+      const auto q = cam.ProjectPinhole(X);
+      if (!q) continue;
+      // Far outside the image the distortion polynomial means nothing.
+      if (std::abs(q->x() - 0.5 * cam.width) > 2.0 * cam.width || std::abs(q->y() - 0.5 * cam.height) > 2.0 * cam.height)
+        continue;
+      const auto p = cam.Project(X);
+      if (p && p->x() > -0.5 + inset_px && p->y() > -0.5 + inset_px && p->x() < cam.width - 0.5 - inset_px &&
+          p->y() < cam.height - 0.5 - inset_px)
+        return true;
+    }
+    return false;
+  };
+  std::vector<uint8_t> root_seen(nv, 0);
+  for (uint32_t v = 0; v < nv; ++v) {
+    const uint32_t r = find(v);
+    if (!root_seen[r] && seen(mesh.positions[v])) root_seen[r] = 1;
+  }
+  for (const Triangle& t : mesh.faces) {
+    const uint32_t r = find(t[0].value);
+    if (root_seen[r]) continue;
+    const Eigen::Vector3d c =
+        (mesh.positions[t[0].value] + mesh.positions[t[1].value] + mesh.positions[t[2].value]) / 3.0;
+    if (seen(c)) root_seen[r] = 1;
+  }
+  size_t dropped = 0;
+  std::vector<uint8_t> counted(nv, 0);
+  for (uint32_t v = 0; v < nv; ++v) {
+    const uint32_t r = find(v);
+    if (!root_seen[r] && !counted[r]) {
+      counted[r] = 1;
+      ++dropped;
+    }
+  }
+  if (dropped == 0) return 0;
+  TriangleMesh kept;
+  std::vector<int32_t> remap(nv, -1);
+  for (const Triangle& t : mesh.faces) {
+    if (!root_seen[find(t[0].value)]) continue;
+    Triangle u;
+    for (int k = 0; k < 3; ++k) {
+      int32_t& r = remap[t[k].value];
+      if (r < 0) {
+        r = int32_t(kept.positions.size());
+        kept.positions.push_back(mesh.positions[t[k].value]);
+      }
+      u[k] = VertexId(uint32_t(r));
+    }
+    kept.faces.push_back(u);
+  }
+  mesh = std::move(kept);
+  return dropped;
 }
 
 }  // namespace hullcast::recon

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/mesh.h"
 #include "core/polygon.h"
 #include "recon/epvh.h"
 
@@ -30,5 +31,15 @@ struct ViewCone {
 // (EpvhOptions::jitter_px) so that every face of the rig gets its own offset.
 ViewCone BuildViewCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index,
                        uint32_t first_face, const EpvhOptions& options);
+
+// Removes the mesh's connected components that no camera sees: none of their
+// vertices or triangle centroids lies in front of a camera and more than
+// `inset_px` inside its image. With cones that leave what a camera does not see
+// unconstrained, such components are unobserved space (above every camera's
+// field of view, say), not objects: every camera that sees a part of a
+// component sees it inside a silhouette (else it would have carved it), so a
+// component that holds evidence of an object is seen by at least one camera.
+// Returns the number of components removed.
+size_t DropUnseenComponents(const std::vector<Camera>& cameras, TriangleMesh& mesh, double inset_px = 0.5);
 
 }  // namespace hullcast::recon

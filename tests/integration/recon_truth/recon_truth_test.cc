@@ -31,7 +31,8 @@
 //    (mask discretisation + simplification) or EPVH put the vertex outside.
 //    The input alone can exceed 0.5 px: crack midpoints lie up to 0.5 px (more
 //    at corners) inside the true outline of a pixel-centre-sampled mask, and
-//    Douglas–Peucker at 0.5 px can cut up to 0.5 px more.
+//    Douglas–Peucker at 0.5 px can cut up to 0.5 px more (the contours move
+//    the midpoints 0.3 px outwards: recon/contours.h outward_offset_px).
 //  * Exactness (a sharper check of EPVH alone): a truth vertex whose projection
 //    lies inside the contour polygon of every view that sees it is inside the
 //    exact visual hull of the input, so its viewing ray in every view must meet
@@ -142,10 +143,13 @@ std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> RimEdges(const Triangle
 struct SceneSpec {
   const char* motion;
   int first, count, step;
-  // Known gap of issue 4 (notes in the issue): a camera constrains what lies
-  // outside its image beyond the border runs of its silhouette, and an empty
-  // view constrains nothing, so a scene where actors leave the views loses
-  // hull parts. Such a scene asserts closed and manifold frames only and
+  // Known gap of issue 4: by default a camera carves what lies outside its
+  // image beyond the span of its silhouette's border runs, and an empty view
+  // constrains nothing. EpvhOptions::free_outside_image frees what a camera
+  // does not see, but EPVH's cones lie in one image plane each, so what lies
+  // behind or far beside a camera stays carved and a camera centre can fall
+  // inside the hull (recon/view_cone.h); enter_exit's actor walks in past the
+  // ring cameras. Such a scene asserts closed and manifold frames only and
   // prints the other figures against their targets.
   bool border_gap = false;
 };

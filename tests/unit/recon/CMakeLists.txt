@@ -6,7 +6,7 @@ add_library(hullcast_recon_test_support STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_scenes.cc)
 target_link_libraries(hullcast_recon_test_support PUBLIC hullcast_recon hullcast_core opencv_imgcodecs TBB::tbb)
 
-foreach(name contours predicates triangulate epvh finishing)
+foreach(name contours predicates triangulate epvh finishing view_cone)
   hullcast_add_test(NAME recon_${name}_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc
                     LIBS hullcast_recon_test_support LABEL unit)
 endforeach()

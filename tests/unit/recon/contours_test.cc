@@ -1,3 +1,6 @@
+#include <algorithm>
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
@@ -12,6 +15,7 @@ TEST(Contours, SquareGivesCrackMidpointPolygon) {
   m(cv::Rect(5, 4, 10, 6)).setTo(255);  // x 5..14, y 4..9
   ContourOptions exact;
   exact.simplify_tolerance_px = 0;
+  exact.outward_offset_px = 0;
   auto c = ExtractContours(m, exact);
   ASSERT_TRUE(c.ok());
   ASSERT_EQ(c->silhouette.size(), 1u);
@@ -132,11 +136,94 @@ TEST(Contours, SimplificationToleranceBoundsTheError) {
   EXPECT_NEAR(b->silhouette[0].Area(), double(cv::countNonZero(m)), 0.5 * 2 * M_PI * 70);
 }
 
+// Signed distance from p to the boundary of a ring: positive inside.
+double SignedDistance(const Ring& r, const Eigen::Vector2d& p) {
+  double best = 1e300;
+  for (size_t i = 0; i < r.size(); ++i) {
+    const Eigen::Vector2d u = r[i], v = r[(i + 1) % r.size()];
+    const double t = std::clamp((p - u).dot(v - u) / (v - u).squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (u + t * (v - u) - p).norm());
+  }
+  return Contains(PolygonWithHoles{r, {}}, p) ? best : -best;
+}
+
+TEST(Contours, OutwardOffsetMovesCrackMidpointsTowardsTheBackground) {
+  cv::Mat m(20, 30, CV_8U, cv::Scalar(0));
+  m(cv::Rect(5, 4, 10, 6)).setTo(255);
+  ContourOptions o;
+  o.simplify_tolerance_px = 0;
+  o.outward_offset_px = 0.3;
+  auto c = ExtractContours(m, o);
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->silhouette.size(), 1u);
+  // The octagon's sides 0.3 px beyond the pixel edges, its corners cut by legs
+  // of 0.5 + 0.3 px.
+  EXPECT_EQ(c->silhouette[0].outer.size(), 8u);
+  EXPECT_NEAR(c->silhouette[0].Area(), 10.6 * 6.6 - 4 * 0.5 * 0.8 * 0.8, 1e-9);
+  // Border cracks stay on the border.
+  cv::Mat b(30, 30, CV_8U, cv::Scalar(0));
+  cv::rectangle(b, cv::Rect(0, 10, 12, 8), cv::Scalar(255), cv::FILLED);
+  auto d = ExtractContours(b, o);
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->summary.border_edges, 1u);
+  double minx = 1e9;
+  for (const auto& p : d->silhouette[0].outer) minx = std::min(minx, p.x());
+  EXPECT_EQ(minx, -0.5);
+}
+
+TEST(Contours, OffsetContourLiesLessInsideTheTrueOutline) {
+  // A disc sampled at pixel centres: its true outline lies between the
+  // foreground and the background centres, up to 0.5 px outside the crack
+  // midpoints. A contour inside the true outline cuts truth out of every cone
+  // (issue 4: every true vertex within 0.5 px of the hull).
+  const double cx = 100.3, cy = 99.6, radius = 61.7;
+  cv::Mat m(200, 200, CV_8U, cv::Scalar(0));
+  for (int y = 0; y < m.rows; ++y) {
+    for (int x = 0; x < m.cols; ++x) {
+      if (std::hypot(x - cx, y - cy) < radius) m.at<uint8_t>(y, x) = 255;
+    }
+  }
+  ContourOptions midpoints;  // the former contour: crack midpoints
+  midpoints.outward_offset_px = 0;
+  ContourOptions contained;  // one-sided simplification on top of the offset
+  contained.contain_traced = true;
+  double worst[3];
+  size_t wrong[3], vertices[3];
+  const ContourOptions* opts[3] = {&midpoints, nullptr, &contained};
+  for (int i = 0; i < 3; ++i) {
+    auto c = opts[i] ? ExtractContours(m, *opts[i]) : ExtractContours(m);
+    ASSERT_TRUE(c.ok());
+    ASSERT_EQ(c->silhouette.size(), 1u);
+    const Ring& r = c->silhouette[0].outer;
+    worst[i] = 0;  // how far the contour lies inside the true outline
+    for (int k = 0; k < 3600; ++k) {
+      const double a = 2 * M_PI * k / 3600;
+      worst[i] = std::max(worst[i], -SignedDistance(r, {cx + radius * std::cos(a), cy + radius * std::sin(a)}));
+    }
+    wrong[i] = 0;  // pixel centres whose label the contour changes
+    for (int y = 0; y < m.rows; ++y) {
+      for (int x = 0; x < m.cols; ++x) wrong[i] += Contains(c->silhouette, Eigen::Vector2d(x, y)) != (m.at<uint8_t>(y, x) > 127);
+    }
+    vertices[i] = c->summary.vertices;
+    std::printf("%s: %.3f px inside the truth at worst, %zu pixel centres relabelled, %zu vertices\n",
+                i == 0 ? "midpoints" : i == 1 ? "default" : "contained", worst[i], wrong[i], vertices[i]);
+  }
+  EXPECT_LT(worst[1], worst[0] - 0.25);  // the offset moves the contour out by 0.3 px
+  EXPECT_LE(worst[2], 0.2);              // one-sided: only the sampling error is left
+  // Chords still cut foreground centres here and there (as they did without
+  // the offset): on at most 15 % of the outline's length.
+  EXPECT_LE(wrong[1], size_t(0.15 * 2 * M_PI * radius));
+  EXPECT_EQ(vertices[1], vertices[0]);   // same simplification, same count
+}
+
 TEST(Contours, RejectsBadInput) {
   EXPECT_FALSE(ExtractContours(cv::Mat()).ok());
   ContourOptions opt;
   opt.simplify_tolerance_px = -1;
   EXPECT_FALSE(opt.Validate().ok());
+  ContourOptions off;
+  off.outward_offset_px = 0.5;  // would put the background centres on the contour
+  EXPECT_FALSE(off.Validate().ok());
   cv::Mat f(4, 4, CV_32F, cv::Scalar(0));
   EXPECT_FALSE(ExtractContours(f).ok());
   cv::Mat empty(10, 10, CV_8U, cv::Scalar(0));

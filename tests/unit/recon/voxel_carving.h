@@ -2,8 +2,12 @@
 // baseline the EPVH tests compare volumes with and the benchmark compares speed
 // with (issue 4: "an independent voxel-carving reconstruction, tests/ or bench/
 // only"). A voxel is kept when its centre projects inside every mask that sees
-// it; views in which the centre falls outside the image do not carve it, which
-// matches EPVH's treatment of objects cut by the image border.
+// it; a view carves only what it sees: a centre behind the camera or outside
+// its image is not carved by it, and an empty mask carves its whole frustum.
+// EPVH by default frees only what lies beyond the span of a silhouette's
+// border runs and skips empty views; EpvhOptions::free_outside_image comes
+// closer to this rule (recon/view_cone.h). Where the two differ (an actor
+// passing beside or behind a camera), the volume cross-check says so.
 #pragma once
 
 #include <cstdint>
