@@ -35,6 +35,7 @@ std::string AssemblerSummary::ToString() const {
     << ", duplicates " << duplicates << ", bad " << bad() << " (corrupt " << corrupt << ", schema " << schema_mismatch
     << ", invalid " << invalid << ", unknown camera " << unknown_camera << ", topic " << topic_mismatch
     << "), in flight " << in_flight << ", restarts " << restarts << ", settled early " << settled
+    << ", closed in order " << closed_in_order
     << ", assembly ms mean " << assembly_ms_mean
     << " max " << assembly_ms_max;
   return s.str();
@@ -48,21 +49,28 @@ Assembler::Assembler(AssemblerOptions options, std::function<int64_t()> wall_clo
   streams_.resize(options_.expected_camera_ids.size());
 }
 
+bool Assembler::GivenUp(const OpenFrame& f, size_t cam) const {
+  if (f.given_up[cam]) return true;
+  const CameraStream& stream = streams_[cam];
+  if (!stream.seen) return false;  // not heard of yet (start-up): the deadline decides
+  if (options_.camera_streams_in_order && stream.last_frame_id > f.frame_id) return true;
+  return options_.absent_after_frames > 0 && f.frame_id >= stream.last_frame_id + options_.absent_after_frames;
+}
+
 bool Assembler::Settled(const OpenFrame& f) const {
   for (size_t i = 0; i < f.views.size(); ++i) {
-    if (!f.views[i] && !f.given_up[i]) return false;
+    if (!f.views[i] && !GivenUp(f, i)) return false;
   }
   return true;
 }
 
 void Assembler::CloseSettled(int64_t now_ns, std::vector<v1::ViewSet>* out) {
-  for (auto it = open_.begin(); it != open_.end();) {
-    auto next = std::next(it);
+  // The newest settled frame closes every frame below it too (id order).
+  for (auto it = open_.rbegin(); it != open_.rend(); ++it) {
     if (Settled(it->second)) {
-      if (it->second.count < it->second.views.size()) ++summary_.settled;
-      Close(it, now_ns, /*evicted=*/false, out);
+      Close(std::prev(it.base()), now_ns, /*evicted=*/false, out);
+      break;
     }
-    it = next;
   }
   summary_.in_flight = open_.size();
 }
@@ -156,8 +164,8 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
       if (open_id < id && (!stream.seen || open_id > stream.last_frame_id) && !f.views[cam]) f.given_up[cam] = true;
     }
   }
+  stream.last_frame_id = stream.seen ? std::max(stream.last_frame_id, id) : id;
   stream.seen = true;
-  stream.last_frame_id = id;
   auto it = open_.find(id);
   if (it == open_.end() && IsFinished(id)) {
     ++summary_.late;
@@ -188,19 +196,21 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
   f.given_up[cam] = false;
   ++f.count;
   ++summary_.views;
-  if (f.count == f.views.size()) Close(it, now_ns, /*evicted=*/false, out);
-  // This view may also settle other frames (its camera gave them up).
+  // Closes this frame when complete, and what this view settles (its camera
+  // gave earlier frames up).
   CloseSettled(now_ns, out);
   return Status::Ok();
 }
 
 void Assembler::Poll(int64_t now_ns, std::vector<v1::ViewSet>* out) {
   // Deadlines grow with frame ids in practice but not necessarily (a view of
-  // an old frame may open it late), so scan: open_ holds few frames.
-  for (auto it = open_.begin(); it != open_.end();) {
-    auto next = std::next(it);
-    if (it->second.deadline_ns <= now_ns) Close(it, now_ns, /*evicted=*/false, out);
-    it = next;
+  // an old frame may open it late), so scan: open_ holds few frames. The
+  // newest expired frame closes every frame below it.
+  for (auto it = open_.rbegin(); it != open_.rend(); ++it) {
+    if (it->second.deadline_ns <= now_ns) {
+      Close(std::prev(it.base()), now_ns, /*evicted=*/false, out);
+      break;
+    }
   }
   CloseSettled(now_ns, out);
 }
@@ -214,12 +224,27 @@ std::optional<int64_t> Assembler::NextDeadline() const {
 }
 
 void Assembler::Flush(int64_t now_ns, std::vector<v1::ViewSet>* out) {
-  while (!open_.empty()) Close(open_.begin(), now_ns, /*evicted=*/false, out);
+  while (!open_.empty()) CloseOne(open_.begin(), now_ns, /*evicted=*/false, out);
   summary_.in_flight = 0;
 }
 
 void Assembler::Close(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted,
                       std::vector<v1::ViewSet>* out) {
+  while (open_.begin() != it) {
+    auto first = open_.begin();
+    if (Settled(first->second)) {
+      if (first->second.count < first->second.views.size()) ++summary_.settled;
+    } else {
+      ++summary_.closed_in_order;
+    }
+    CloseOne(first, now_ns, /*evicted=*/false, out);
+  }
+  if (!evicted && it->second.count < it->second.views.size() && Settled(it->second)) ++summary_.settled;
+  CloseOne(it, now_ns, evicted, out);
+}
+
+void Assembler::CloseOne(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted,
+                         std::vector<v1::ViewSet>* out) {
   OpenFrame f = std::move(it->second);
   open_.erase(it);
   summary_.in_flight = open_.size();

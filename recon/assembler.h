@@ -5,15 +5,30 @@
 // A frame is emitted
 //  - as soon as every expected camera has delivered (complete), or
 //  - as soon as every camera still missing is known not to deliver it
-//    (settled): the camera's next view said it dropped the frames in between
-//    (SilhouetteFrame.dropped_before > 0 on a later frame id). Waiting for a
-//    view that is not coming only adds latency, and a lost view is the common
-//    case of a partial frame; or
+//    (settled). A camera is known not to deliver frame f when
+//     * its next view said it dropped the frames in between
+//       (SilhouetteFrame.dropped_before > 0 on a later frame id), or
+//     * it has already delivered a later frame (`camera_streams_in_order`:
+//       capture publishes a camera's views in frame order from one thread
+//       through one PUB socket, and ZeroMQ keeps the order of a connection,
+//       so a view of f behind a view of f + 1 cannot come), or
+//     * it is absent (optional, `absent_after_frames`, off by default): its
+//       newest view is that many frame ids behind f (a camera that stalls or
+//       lags, e.g. an overloaded host, is waited for by at most
+//       absent_after_frames − 1 frames; when its views catch up it is
+//       expected again).
+//    Waiting for a view that is not coming only adds latency, and a late
+//    view must not hold the frames behind it; or
 //  - at its deadline (measured from the arrival of its first view) when at
 //    least `min_cameras` views are there (partial; the missing ids go into
 //    ViewSet.missing_camera_ids), or
 //  - earlier, when more than `max_frames_in_flight` frames are open and it is
 //    the oldest (same rule: partial if enough views, else dropped).
+// Frames leave in increasing frame id: closing a frame first closes every
+// open frame below it (by the same rule). Once a later frame is out the
+// earlier one could only reach the sequencer after it and be dropped there as
+// late; and the sequencer relies on the order (a frame's missing predecessor
+// was assembled before it, recon/sequencer.h).
 // Frames settled or at their deadline with fewer than `min_cameras` views are
 // dropped. Views that arrive for a frame already emitted or
 // dropped are late; a second view of a camera for an open frame is a
@@ -55,6 +70,19 @@ struct AssemblerOptions {
   // trigger arrive within a few ms of each other, so a view more than half a
   // period behind the first one belongs to a camera that lost the frame.
   int64_t deadline_ns = 60'000'000;
+  // See the top: a camera's view behind its view of a later frame is never
+  // waited for. Turn off only for sources that reorder one camera's views.
+  bool camera_streams_in_order = true;
+  // A camera whose newest view is this many frame ids behind a frame is not
+  // waited for by it (absent; 0 = off, the default). Off by default: ids
+  // alone cannot tell a camera that lags (its view of f comes periods later,
+  // past the deadline) from one that dropped a few frames and is back in step
+  // (its view of f comes a few ms after the others') — the rule would close
+  // the resuming frame just before that view (integration_recon_live's
+  // starved frames 44–45 then lose frame 46). For rooms whose capture sets
+  // dropped_before on every drop, in-order streams already settle such
+  // frames; this is for capture hosts that lag.
+  uint64_t absent_after_frames = 0;
   // Open frames kept at most (bounded memory): when a view opens one more,
   // the oldest open frame is closed early.
   size_t max_frames_in_flight = 8;
@@ -81,7 +109,8 @@ struct AssemblerSummary {
   uint64_t duplicates = 0;      // second view of a camera for an open frame
   uint64_t missing_views = 0;   // sum of missing cameras over emitted partial frames
   uint64_t restarts = 0;        // frame-id restarts detected
-  uint64_t settled = 0;         // closed before the deadline: the missing cameras said they dropped the frame
+  uint64_t settled = 0;         // closed before the deadline: every missing camera known not to deliver (see top)
+  uint64_t closed_in_order = 0; // closed early because a later frame was emitted (also in partial/dropped)
   // Bad messages, by cause.
   uint64_t corrupt = 0;         // bytes that do not parse
   uint64_t schema_mismatch = 0; // wrong schema_version
@@ -137,8 +166,12 @@ class Assembler {
   };
   Status AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vector<v1::ViewSet>* out);
   bool Settled(const OpenFrame& f) const;
+  // Whether camera `cam` is known not to deliver frame `f` (see the top).
+  bool GivenUp(const OpenFrame& f, size_t cam) const;
   void CloseSettled(int64_t now_ns, std::vector<v1::ViewSet>* out);
+  // Closes `it` and, first, every open frame below it (frames leave in id order).
   void Close(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted, std::vector<v1::ViewSet>* out);
+  void CloseOne(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted, std::vector<v1::ViewSet>* out);
   void Remember(uint64_t frame_id);
   bool IsFinished(uint64_t frame_id) const;
 

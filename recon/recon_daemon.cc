@@ -65,7 +65,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   const YAML::Node& s = config.recon;
   std::set<std::string> keys = {"workers", "min_cameras", "deadline_ms", "max_frames_in_flight", "reorder_window",
                                  "max_wait_ms", "worker_queue", "push_hwm", "calibration", "summary_interval_s",
-                                 "epvh_parallel", "adaptive_wait"};
+                                 "epvh_parallel", "adaptive_wait", "absent_after_frames", "max_age_ms"};
   keys.insert(WorkerOptions::ConfigKeys().begin(), WorkerOptions::ConfigKeys().end());
   HC_RETURN_IF_ERROR(CheckKeys(s, keys, where));
   for (const auto& c : config.cameras) o.assembler.expected_camera_ids.push_back(c.id);
@@ -76,6 +76,11 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   int window = static_cast<int>(o.sequencer.reorder_window);
   double max_wait_ms = o.sequencer.max_wait_ns * 1e-6;
   int queue = static_cast<int>(o.worker_queue);
+  // 25 frame periods (1 s at 25 Hz): far beyond a pool that keeps up, and
+  // beyond a pool slowed down by a loaded host (EPVH at 250 ms was seen on
+  // the shared 2-core CI machine, where tests expect every frame); it cuts
+  // the seconds-long backlog of a saturated pool, where frames waited 45 s.
+  double max_age_ms = 25 * 1000.0 / config.frame_rate;
   HC_RETURN_IF_ERROR(ReadOptional(s, "workers", where, &o.workers));
   HC_RETURN_IF_ERROR(ReadOptional(s, "min_cameras", where, &min_cameras));
   HC_RETURN_IF_ERROR(ReadOptional(s, "deadline_ms", where, &deadline_ms));
@@ -83,27 +88,34 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "reorder_window", where, &window));
   HC_RETURN_IF_ERROR(ReadOptional(s, "max_wait_ms", where, &max_wait_ms));
   HC_RETURN_IF_ERROR(ReadOptional(s, "worker_queue", where, &queue));
+  HC_RETURN_IF_ERROR(ReadOptional(s, "max_age_ms", where, &max_age_ms));
   HC_RETURN_IF_ERROR(ReadOptional(s, "push_hwm", where, &o.push_hwm));
   HC_RETURN_IF_ERROR(ReadOptional(s, "calibration", where, &o.calibration));
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
   HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_wait", where, &o.sequencer.adaptive_wait));
+  int absent_after = static_cast<int>(o.assembler.absent_after_frames);
+  HC_RETURN_IF_ERROR(ReadOptional(s, "absent_after_frames", where, &absent_after));
   if (s.IsDefined() && s.IsMap()) HC_RETURN_IF_ERROR(o.worker.ReadConfig(s, where));  // colour, encoding, draco_*
   // Negative counts would wrap in size_t: reject them by name.
   for (auto [key, v] : {std::pair{"min_cameras", min_cameras}, std::pair{"max_frames_in_flight", in_flight},
-                        std::pair{"reorder_window", window}, std::pair{"worker_queue", queue}}) {
+                        std::pair{"reorder_window", window}, std::pair{"worker_queue", queue},
+                        std::pair{"absent_after_frames", absent_after}}) {
     if (v < 0) return InvalidArgumentError(where + ": " + key + ": " + std::to_string(v) + " is negative");
   }
   if (!(deadline_ms > 0)) return InvalidArgumentError(where + ": deadline_ms: must be positive");
   if (!(max_wait_ms >= 0)) return InvalidArgumentError(where + ": max_wait_ms: must not be negative");
+  if (!(max_age_ms >= 0)) return InvalidArgumentError(where + ": max_age_ms: must not be negative (0 = never stale)");
+  o.worker.max_age_ns = MsToNs(max_age_ms);
   o.assembler.min_cameras = static_cast<size_t>(min_cameras);
   o.assembler.deadline_ns = MsToNs(deadline_ms);
   o.assembler.max_frames_in_flight = static_cast<size_t>(in_flight);
+  o.assembler.absent_after_frames = static_cast<uint64_t>(absent_after);
   o.sequencer.reorder_window = static_cast<size_t>(window);
   o.sequencer.max_wait_ns = MsToNs(max_wait_ms);
-  // A partial frame leaves the assembler up to its deadline after a complete
-  // successor: the sequencer waits that long more for a missing predecessor.
-  o.sequencer.wait_slack_ns = o.assembler.deadline_ns;
+  // The sequencer's wait for a missing predecessor runs from the head's
+  // assembled time with the default slack: the assembler emits in id order
+  // (recon/assembler.h), so no assembler deadline is added to it.
   o.worker_queue = static_cast<size_t>(queue);
   if (Status st = o.Validate(); !st.ok()) return st.WithContext(where);
   return o;
@@ -278,6 +290,8 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
         if (Status s = push_.Send(kMeshTopic, *mesh); !s.ok()) {
           log->warn("{}: frame {} not sent: {}", options_.name, mesh->frame_id(), s.ToString());
         }
+      } else if (mesh.status().code() == StatusCode::kDeadlineExceeded) {
+        log->debug("{}: {}", options_.name, mesh.status().ToString());  // stale: counted, normal under overload
       } else {
         log->warn("{}: {}", options_.name, mesh.status().ToString());
       }

@@ -49,11 +49,13 @@ namespace hullcast::recon {
 //     workers: 2               # worker threads of `hullcast recon --role worker|all`
 //     min_cameras: 6           # fewest views of a partial frame (0 = all cameras)
 //     deadline_ms: 60          # default 1.5 frame periods of frame_rate
+//     absent_after_frames: 0   # a camera this many frames behind is not waited for (0 = off; assembler.h)
 //     max_frames_in_flight: 8
 //     reorder_window: 8
 //     max_wait_ms: 250         # longest sequencer wait for a missing frame
-//     adaptive_wait: true      # wait deadline + ~2x the recent worker-pool time instead (sequencer.h)
+//     adaptive_wait: true      # wait ~2x the recent worker-pool time from assembly instead (sequencer.h)
 //     worker_queue: 2          # ViewSets a busy worker keeps (newest)
+//     max_age_ms: 1000         # older ViewSets are dropped unbuilt (stale); default 25 frame periods, 0 = never
 //     push_hwm: 2              # assembler → worker pipe high-water mark
 //     calibration: ""          # studio calibration file; default: the top-level `calibration`
 //     summary_interval_s: 10   # period of the summary log lines (0 = none)

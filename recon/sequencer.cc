@@ -88,7 +88,14 @@ void Sequencer::Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFra
     Poll(now_ns, out);
     return;
   }
-  held_.emplace(id, Held{std::move(frame), now_ns});
+  // The assembled time on the now_ns clock: now − (wall now − assembled wall).
+  int64_t wait_from = now_ns;
+  const int64_t assembled = frame.times().assembled_wall_ns();
+  if (options_.adaptive_wait && assembled > 0) {
+    const int64_t age = wall_clock_() - assembled;
+    if (age >= 0 && age <= options_.max_wait_ns) wait_from = now_ns - age;
+  }
+  held_.emplace(id, Held{std::move(frame), now_ns, wait_from});
   Poll(now_ns, out);
 }
 
@@ -115,7 +122,7 @@ void Sequencer::Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
     const auto& [id, head] = *held_.begin();
     const bool successor = last_ && id == *last_ + 1;
     const bool window_full = held_.size() > options_.reorder_window;
-    const bool waited = now_ns - head.arrived_ns >= WaitNs();
+    const bool waited = now_ns - head.wait_from_ns >= WaitNs();
     if (!successor && !window_full && !waited) break;
     Release(now_ns, out);
   }
@@ -125,7 +132,7 @@ void Sequencer::Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
 std::optional<int64_t> Sequencer::NextDeadline() const {
   if (held_.empty()) return std::nullopt;
   // Only the head's wait matters: everything behind it is released after it.
-  return held_.begin()->second.arrived_ns + WaitNs();
+  return held_.begin()->second.wait_from_ns + WaitNs();
 }
 
 void Sequencer::Flush(int64_t now_ns, std::vector<v1::MeshFrame>* out) {

@@ -14,13 +14,17 @@
 // `adaptive_wait` (default) `wait_slack_ns` plus `wait_factor` times the
 // longest time a recent frame spent in the worker pool (times.recon_end −
 // times.assembled, last `span_window` frames that carry both), clamped to
-// [min_wait_ns, max_wait_ns]. The slack is the assembler's deadline (set so by
-// ReconOptions): a partial predecessor leaves the assembler up to that long
-// after a complete successor; past it, a predecessor still missing was built
-// slower than its successor by more than the worker pool takes, or never
-// built (dropped by the assembler, a full queue, a worker error) — and such a
-// frame would otherwise hold every later one for max_wait_ns, which is what
-// the p99 of the live stream was made of.
+// [min_wait_ns, max_wait_ns]. The wait runs from the head's assembled time
+// (times.assembled_wall_ns on the sequencer's clock; from its arrival when
+// that is unknown or not plausible, e.g. another host's clock ahead): the
+// assembler emits frames in increasing id (recon/assembler.h), so a missing
+// predecessor left the assembler before the head did and, if it is coming at
+// all, is out of the worker pool within about the longest pool time of that
+// instant. Past that it was built much slower than usual or never built
+// (dropped by the assembler, a full queue, a worker error) — and such a frame
+// would otherwise hold every later one, which is what the p99 of the live
+// stream was made of. `wait_slack_ns` covers an assembler that does not
+// emit in order (default 5 ms: one host, in order).
 // A frame whose id is not above the last published one arrives too late: it
 // is dropped and counted (publishing it would break the order). Pure logic;
 // time is passed in, sockets live in recon_daemon.h.
@@ -49,7 +53,7 @@ struct SequencerOptions {
   // for live display.
   int64_t max_wait_ns = 250'000'000;
   bool adaptive_wait = true;
-  int64_t wait_slack_ns = 60'000'000;
+  int64_t wait_slack_ns = 5'000'000;
   double wait_factor = 2.0;
   int64_t min_wait_ns = 5'000'000;
   size_t span_window = 32;
@@ -103,6 +107,7 @@ class Sequencer {
   struct Held {
     v1::MeshFrame frame;
     int64_t arrived_ns;
+    int64_t wait_from_ns;  // the assembled time on the now_ns clock, or arrived_ns (see the top)
   };
   void Release(int64_t now_ns, std::vector<v1::MeshFrame>* out);
 

@@ -19,6 +19,7 @@ Status WorkerOptions::Validate() const {
   HC_RETURN_IF_ERROR(draco.Validate().WithContext("worker: draco"));
   if (!v1::GeometryEncoding_IsValid(encoding)) return InvalidArgumentError("worker: unknown geometry encoding");
   if (min_views < 2) return InvalidArgumentError("worker: min_views must be at least 2 (one view bounds nothing)");
+  if (max_age_ns < 0) return InvalidArgumentError("worker: max_age must not be negative");
   return Status::Ok();
 }
 
@@ -47,7 +48,7 @@ Status WorkerOptions::ReadConfig(const YAML::Node& s, const std::string& where) 
 std::string WorkerSummary::ToString() const {
   std::ostringstream s;
   s << "received " << received << ", built " << built << " (partial " << partial << ", not closed " << not_closed
-    << "), errors " << errors << ", skipped views " << skipped_views << ", coloured " << coloured << " (bad images "
+    << "), errors " << errors << ", stale " << stale << ", skipped views " << skipped_views << ", coloured " << coloured << " (bad images "
     << bad_images << "), encode errors " << encode_errors << ", recon ms mean " << recon_ms_mean << " max "
     << recon_ms_max;
   return s.str();
@@ -81,6 +82,15 @@ Result<v1::MeshFrame> Worker::ProcessMessage(std::string_view payload) {
 
 Result<v1::MeshFrame> Worker::Process(const v1::ViewSet& set) {
   ++summary_.received;
+  if (options_.max_age_ns > 0 && set.assembled_wall_ns() > 0) {
+    const int64_t age = WallNanos() - set.assembled_wall_ns();
+    if (age > options_.max_age_ns) {
+      ++summary_.stale;
+      return DeadlineExceededError("frame " + std::to_string(set.frame_id()) + ": stale, assembled " +
+                                   std::to_string(age / 1'000'000) + " ms ago (max " +
+                                   std::to_string(options_.max_age_ns / 1'000'000) + " ms)");
+    }
+  }
   auto r = Build(set);
   if (!r.ok()) {
     ++summary_.errors;

@@ -50,6 +50,14 @@ struct WorkerOptions {
   // Views whose background model is still learning have unreliable masks
   // (§1.2.1): leave them out (the frame is then marked partial).
   bool skip_background_learning = true;
+  // A ViewSet assembled longer ago than this when the worker takes it up is
+  // dropped unbuilt (counted as stale): frames pile up in hidden queues (the
+  // TCP buffers between assembler and worker hold dozens of ViewSets) when
+  // the pool is slower than the frame rate, and a live stream is better off
+  // without a frame seconds old than with every later frame delayed by it.
+  // 0 = never (the default of the pure logic: tests replay old times);
+  // ReconOptions::FromConfig sets 25 frame periods for the live daemons.
+  int64_t max_age_ns = 0;
   // Sub-stage timestamps of EPVH (and colour, encode) in MeshFrame.times.extra.
   bool stage_times = true;
   // Per-vertex colour from the views' JPEGs (see above); false leaves meshes uncoloured.
@@ -75,6 +83,7 @@ struct WorkerSummary {
   uint64_t received = 0;      // ViewSets handed in (good or bad)
   uint64_t built = 0;         // MeshFrames produced
   uint64_t errors = 0;        // ViewSets that produced no mesh (bad message, too few views, EPVH error)
+  uint64_t stale = 0;         // ViewSets older than max_age_ns: dropped unbuilt (not in errors)
   uint64_t partial = 0;       // meshes from a partial set
   uint64_t not_closed = 0;    // meshes EPVH reports not closed or not manifold
   uint64_t skipped_views = 0; // unknown camera, size mismatch, invalid polygons, background learning
@@ -96,6 +105,7 @@ class Worker {
   // Reconstructs one ViewSet: EPVH over the usable views, geometry, stage
   // times (trigger/capture from the views, assembled, recon start/end) and
   // stats. Errors are counted and returned; the worker goes on with the next.
+  // A stale ViewSet (max_age_ns) is DeadlineExceeded, counted as stale.
   Result<v1::MeshFrame> Process(const v1::ViewSet& set);
 
   const WorkerSummary& summary() const { return summary_; }

@@ -173,6 +173,11 @@ Result<std::string> EncodeWsMeshDraco(const proto::v1::MeshFrame& frame, const W
   if (frame.encoding() == proto::v1::GEOMETRY_ENCODING_DRACO) return EncodeWsMesh(frame, stamps);
   HC_RETURN_IF_ERROR(proto::ValidateMeshGeometry(frame));
   HC_ASSIGN_OR_RETURN(TriangleMesh mesh, proto::MeshFromProto(frame));
+  // An empty hull (the empty stage before the actors walk in) has nothing to
+  // compress, and Draco 1.5's quantizer dereferences the first position of
+  // the mesh (a segfault on zero vertices): send it as an empty RAW frame,
+  // which every client decodes.
+  if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) return EncodeWsMesh(frame, stamps);
   HC_ASSIGN_OR_RETURN(std::string draco, proto::EncodeDraco(mesh, options));
   return EncodeDracoPayload(frame, draco, static_cast<uint32_t>(mesh.num_vertices()),
                             static_cast<uint32_t>(mesh.num_faces()), mesh.has_colors(), stamps);

@@ -2,7 +2,8 @@
 # `hullcast studio` on its own ports (18100+) and loopback addresses
 # (127.0.0.40-47), reads it like a browser (WebSocket) and a native client
 # (ZeroMQ), prints the per-stage breakdown. Run:
-#   build/tests/bench/latency/latency_bench [--frames 500]
-hullcast_add_bench(NAME latency_bench SOURCES latency_bench.cc LIBS hullcast_server hullcast_proto hullcast_core)
+#   build/tests/bench/latency/latency_bench [--frames 500] [--source replay]  (replay: recon + server half only)
+hullcast_add_bench(NAME latency_bench SOURCES latency_bench.cc
+                  LIBS hullcast_server hullcast_simulator hullcast_capture hullcast_proto hullcast_core)
 target_compile_definitions(latency_bench PRIVATE HULLCAST_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(latency_bench hullcast)

@@ -30,10 +30,28 @@
 // Also: bytes per mesh frame raw vs Draco (the gateway's encoders on the frames
 // received), CPU per process of the room over the measured window, load average.
 //
+// Also the CPU of every thread of the room (by process and thread name), and
+// the load average sampled every second of the window: wall latency on a
+// shared 2-core machine is inflated when other engineers compile, so each
+// figure is printed with the load it was measured under.
+//
+// --source replay: the recon → server → browser half alone. The bench itself
+// plays the capture daemon: it renders the same simulated room beforehand
+// (simulator RenderView, capture's SilhouetteExtractor on the mask, capture's
+// JPEG encoder on the colour image, as capture_daemon.cc does) and publishes
+// the 8 views of room frame n at wall time n × 40 ms on capture_pub, while
+// `hullcast studio --without sim --without capture` runs the rest. Trigger =
+// views published, so the figure is what recon, the gateway and the network
+// add; the capture half (cameras, GVSP, background subtraction) is the
+// difference to --source cameras (the default).
+//
 // Usage: latency_bench [--frames N] [--warmup N] [--width W --height H]
 //                      [--without-track] [--port-base P] [--first-address A]
 //                      [--timeout S] [--hullcast PATH] [--device aravis|hullcast]
+//                      [--source cameras|replay] [--recon KEY=VALUE]... [--nice N]
 #include <signal.h>
+#include <time.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -45,6 +63,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -53,15 +72,22 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
+#include "capture/jpeg.h"
+#include "capture/silhouette.h"
 #include "core/clock.h"
 #include "core/log.h"
 #include "core/transport.h"
+#include "proto/convert.h"
 #include "proto/messages.h"
+#include "simulator/studio.h"
 #include "server/monitor.h"
 #include "server/ws_frame.h"
 #include "tests/e2e/e2e_room.h"
@@ -81,6 +107,13 @@ struct Args {
   double timeout_s = 180;
   std::string hullcast;  // executable; default: this build's app/hullcast
   std::string device = "aravis";  // sim.serve.device: aravis | hullcast (simulator/gv_device.h)
+  std::string source = "cameras";  // cameras (the whole room) | replay (the bench publishes the views)
+  std::vector<std::string> recon;  // extra recon: keys, "key=value"
+  int replay_distinct = 100;       // distinct rendered frames the replay cycles through
+  // Nice value of the bench and so of the room it starts (children inherit
+  // it). Negative (root) approximates a dedicated machine on this shared one:
+  // the room gets the cores before the other engineers' compilers do. 0 = as is.
+  int nice = 0;
 };
 
 bool ParseArgs(int argc, char** argv, Args* a) {
@@ -102,6 +135,13 @@ bool ParseArgs(int argc, char** argv, Args* a) {
     else if (k == "--timeout") ok = next(&a->timeout_s);
     else if (k == "--hullcast") ok = next(&a->hullcast);
     else if (k == "--device") ok = next(&a->device);
+    else if (k == "--nice") ok = next(&a->nice);
+    else if (k == "--source") ok = next(&a->source) && (a->source == "cameras" || a->source == "replay");
+    else if (k == "--recon") {
+      std::string kv;
+      ok = next(&kv) && kv.find('=') != std::string::npos;
+      if (ok) a->recon.push_back(kv);
+    }
     else if (k == "--without-track") a->track = false;
     else ok = false;
     if (!ok) {
@@ -135,6 +175,14 @@ std::string RoomYaml(const Args& a, const fs::path& dir) {
   // frame_id_origin wall: room frame n is triggered at wall time n * 40 ms.
   y << "capture: {learn_frames: 20, frame_id_origin: wall, background_dir: '" << (dir / "backgrounds").string()
     << "', background: {mode: combined}}\n";
+  if (!a.recon.empty()) {
+    y << "recon: {";
+    for (size_t i = 0; i < a.recon.size(); ++i) {
+      const size_t eq = a.recon[i].find('=');
+      y << (i ? ", " : "") << a.recon[i].substr(0, eq) << ": " << a.recon[i].substr(eq + 1);
+    }
+    y << "}\n";
+  }
   return y.str();
 }
 
@@ -148,6 +196,7 @@ struct NativeRec {
   v1::StageTimes times;
   double recon_ms = 0;
   bool partial = false;
+  bool empty = false;  // no faces: the empty stage (cameras mode's first frames), not measured
   size_t bytes = 0;
 };
 struct WsRec {
@@ -158,6 +207,7 @@ struct WsRec {
 struct ViewRec {
   int camera = 0;
   int64_t receive_wall = 0, publish_wall = 0;
+  int64_t exposure_camera = 0;  // the camera's timestamp of the frame (matches the trigger log)
 };
 
 struct Observed {
@@ -200,6 +250,7 @@ void ZmqLoop(const Args& a, Observed* obs, const std::atomic<bool>* stop) {
       n.times = frame.value().times();
       n.recon_ms = frame.value().stats().recon_ms();
       n.partial = frame.value().stats().partial();
+      n.empty = frame.value().faces_size() == 0 && frame.value().draco().empty();
       n.bytes = r.value()->bytes().size();
       if (obs->first_native == 0) obs->first_native = frame.value().frame_id();
       if (obs->sample_frames.size() < 100 && obs->native.size() > static_cast<size_t>(a.warmup)) {
@@ -214,7 +265,8 @@ void ZmqLoop(const Args& a, Observed* obs, const std::atomic<bool>* stop) {
       if (!view.ok()) continue;
       std::lock_guard lock(obs->mu);
       obs->views[view.value().frame_id()].push_back(
-          {static_cast<int>(view.value().camera_index()), view.value().receive_wall_ns(), view.value().publish_wall_ns()});
+          {static_cast<int>(view.value().camera_index()), view.value().receive_wall_ns(), view.value().publish_wall_ns(),
+           view.value().exposure_camera_ns()});
     }
   }
 }
@@ -272,40 +324,136 @@ class WsClient {
   std::thread thread_;
 };
 
-// --- CPU of the room's processes ------------------------------------------------------
+// --- replay: the bench as the capture daemon ----------------------------------------
+
+// One SilhouetteFrame per camera for `distinct` frames of the performance
+// (after the empty stage), frame ids and times left to the publisher.
+Result<std::vector<std::vector<v1::SilhouetteFrame>>> RenderReplay(const std::string& config, int distinct) {
+  YAML::Node room;
+  try {
+    room = YAML::LoadFile(config);
+  } catch (const YAML::Exception& e) {
+    return InvalidArgumentError(config + ": " + e.what());
+  }
+  HC_ASSIGN_OR_RETURN(auto options, sim::SimOptions::FromYaml(room["sim"], config + ": sim"));
+  HC_ASSIGN_OR_RETURN(auto studio, sim::Studio::Create(options));
+  std::vector<std::vector<v1::SilhouetteFrame>> frames(distinct);
+  capture::SilhouetteExtractor extractor;  // capture's defaults, as capture_daemon.cc
+  capture::JpegImage jpeg;
+  for (int k = 0; k < distinct; ++k) {
+    for (int c = 0; c < studio->num_cameras(); ++c) {
+      sim::RenderedView view;
+      HC_RETURN_IF_ERROR(studio->RenderView(options.empty_frames + k, c, &view));
+      cv::Mat mask;
+      capture::SilhouetteResult result;
+      HC_RETURN_IF_ERROR(extractor.ProcessMask(view.mask, &mask, &result));
+      v1::SilhouetteFrame msg;
+      msg.set_schema_version(proto::kSchemaVersion);
+      msg.set_camera_id(studio->camera_ids()[c]);
+      msg.set_camera_index(static_cast<uint32_t>(c));
+      msg.set_width(static_cast<uint32_t>(view.rgb.cols));
+      msg.set_height(static_cast<uint32_t>(view.rgb.rows));
+      proto::SilhouetteToProto(result.silhouette, &msg);
+      const ImageView rgb{view.rgb.data, view.rgb.cols, view.rgb.rows, 3, view.rgb.step};
+      HC_RETURN_IF_ERROR(capture::EncodeJpeg(rgb, capture::JpegOptions{}, &jpeg));
+      msg.set_jpeg(jpeg.bytes.data(), jpeg.bytes.size());
+      msg.set_jpeg_downscale(1);
+      frames[k].push_back(std::move(msg));
+    }
+  }
+  return frames;
+}
+
+// Publishes room frame n's views at wall time n × period on `pub` until `stop`.
+// A tick the bench itself could not make within a period is skipped (counted):
+// it would otherwise be measured as recon latency.
+void ReplayLoop(const std::vector<std::vector<v1::SilhouetteFrame>>& frames, zmq::socket_t* pub,
+                const std::atomic<bool>* stop, std::atomic<uint64_t>* published, std::atomic<uint64_t>* skipped) {
+  for (uint64_t n = static_cast<uint64_t>(WallNanos() / kPeriodNs) + 1; !stop->load(); ++n) {
+    const int64_t at = static_cast<int64_t>(n) * kPeriodNs;
+    const timespec ts{static_cast<time_t>(at / 1'000'000'000), static_cast<long>(at % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    if (WallNanos() - at > kPeriodNs) {
+      const uint64_t now_n = static_cast<uint64_t>(WallNanos() / kPeriodNs);
+      skipped->fetch_add(now_n - n);
+      n = now_n;
+      continue;
+    }
+    for (const auto& view : frames[n % frames.size()]) {
+      v1::SilhouetteFrame v = view;
+      v.set_frame_id(n);
+      v.set_receive_wall_ns(at);  // "trigger": the bench stands in for camera and capture
+      v.set_publish_wall_ns(WallNanos());
+      (void)transport::Send(*pub, v.camera_id(), v);
+    }
+    published->fetch_add(1);
+  }
+}
+
+// --- CPU of the room's processes and threads -----------------------------------------
 
 struct ProcCpu {
   std::string name;
   double seconds = 0;
+  std::map<int, std::pair<std::string, double>> threads;  // tid → (thread name, seconds)
 };
 
-// utime + stime of every child of `parent`, by subcommand name (argv[1]).
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// comm, ppid and utime + stime from a /proc stat line; false when unreadable.
+bool ParseStat(const std::string& text, std::string* comm, long* ppid, double* seconds) {
+  const size_t open = text.find('('), close = text.rfind(')');
+  if (open == std::string::npos || close == std::string::npos || close < open) return false;
+  *comm = text.substr(open + 1, close - open - 1);
+  std::istringstream in(text.substr(close + 2));
+  std::vector<std::string> f;
+  for (std::string t; in >> t;) f.push_back(t);
+  if (f.size() < 13) return false;
+  static const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
+  *ppid = std::stol(f[1]);
+  *seconds = (std::stod(f[11]) + std::stod(f[12])) / tick;
+  return true;
+}
+
+// utime + stime of every child of `parent` and of each of its threads, by
+// subcommand name (argv[1], with the recon role).
 std::map<int, ProcCpu> ChildrenCpu(pid_t parent) {
   std::map<int, ProcCpu> out;
-  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
   std::error_code ec;
   // Processes come and go while /proc is listed: never throw from here.
   for (fs::directory_iterator it("/proc", ec), end; !ec && it != end; it.increment(ec)) try {
     const auto& e = *it;
     const std::string pid = e.path().filename().string();
     if (pid.empty() || !std::all_of(pid.begin(), pid.end(), ::isdigit)) continue;
-    std::ifstream stat(e.path() / "stat");
-    std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
-    const size_t close = text.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream in(text.substr(close + 2));
-    std::vector<std::string> f;
-    for (std::string t; in >> t;) f.push_back(t);
-    if (f.size() < 13 || std::stol(f[1]) != parent) continue;
-    std::ifstream cmd(e.path() / "cmdline");
-    std::string cmdline((std::istreambuf_iterator<char>(cmd)), std::istreambuf_iterator<char>());
+    std::string comm;
+    long ppid = 0;
+    double seconds = 0;
+    if (!ParseStat(ReadText(e.path() / "stat"), &comm, &ppid, &seconds) || ppid != parent) continue;
+    const std::string cmdline = ReadText(e.path() / "cmdline");
     std::vector<std::string> argv;
     for (size_t p = 0; p < cmdline.size();) {
       const size_t z = cmdline.find('\0', p);
       argv.push_back(cmdline.substr(p, z - p));
       p = z == std::string::npos ? cmdline.size() : z + 1;
     }
-    out[std::stoi(pid)] = {argv.size() > 1 ? argv[1] : "?", (std::stod(f[11]) + std::stod(f[12])) / tick};
+    ProcCpu proc{argv.size() > 1 ? argv[1] : "?", seconds, {}};
+    for (size_t i = 2; i + 1 < argv.size(); ++i) {
+      if (argv[i] == "--role") proc.name += "-" + argv[i + 1];
+    }
+    std::error_code tec;
+    for (fs::directory_iterator t(e.path() / "task", tec), tend; !tec && t != tend; t.increment(tec)) {
+      std::string tcomm;
+      long tppid = 0;
+      double tsec = 0;
+      if (ParseStat(ReadText(t->path() / "stat"), &tcomm, &tppid, &tsec)) {
+        proc.threads[std::stoi(t->path().filename().string())] = {tcomm, tsec};
+      }
+    }
+    out[std::stoi(pid)] = std::move(proc);
   } catch (const std::exception&) {
   }
   return out;
@@ -358,20 +506,57 @@ int main(int argc, char** argv) {
   const std::string config = (dir / "room.yaml").string();
   std::ofstream(config) << RoomYaml(a, dir);
   const std::string log = (dir / "studio.log").string();
+  const bool replay = a.source == "replay";
+  if (a.nice != 0 && setpriority(PRIO_PROCESS, 0, a.nice) != 0) {
+    std::fprintf(stderr, "latency_bench: setpriority(%d): %s\n", a.nice, std::strerror(errno));
+    return 1;
+  }
   std::printf("latency bench: 8 cameras %dx%d at 25 fps, %d measured mesh frames after %d warm-up; track %s; "
-              "GigE Vision device %s\n",
-              a.width, a.height, a.frames, a.warmup, a.track ? "on" : "off", a.device.c_str());
-  std::printf("  config %s, studio log %s\n  load average before: %s\n", config.c_str(), log.c_str(),
-              LoadAverage().c_str());
+              "source %s%s\n",
+              a.width, a.height, a.frames, a.warmup, a.track ? "on" : "off",
+              replay ? "replay (the bench publishes the views; no sim, no capture)" : "cameras, GigE Vision device ",
+              replay ? "" : a.device.c_str());
+  std::printf("  config %s, studio log %s\n  load average before: %s; nice %d%s\n", config.c_str(), log.c_str(),
+              LoadAverage().c_str(), a.nice, a.nice < 0 ? " (room ahead of the other engineers' jobs)" : "");
   std::fflush(stdout);
 
   Observed obs;
   std::atomic<bool> stop{false};
+  std::vector<std::vector<v1::SilhouetteFrame>> replay_frames;
+  std::optional<zmq::socket_t> replay_pub;
+  std::atomic<uint64_t> replay_published{0}, replay_skipped{0};
+  if (replay) {
+    Stopwatch sw;
+    auto frames = RenderReplay(config, a.replay_distinct);
+    if (!frames.ok()) {
+      std::fprintf(stderr, "latency_bench: %s\n", frames.status().ToString().c_str());
+      return 1;
+    }
+    replay_frames = std::move(frames).value();
+    size_t bytes = 0;
+    for (const auto& f : replay_frames)
+      for (const auto& v : f) bytes += v.ByteSizeLong();
+    std::printf("  replay: %zu distinct frames rendered in %.1f s, %.0f bytes per view (contours + JPEG)\n",
+                replay_frames.size(), sw.ElapsedMs() * 1e-3, double(bytes) / (8.0 * replay_frames.size()));
+    auto pub = transport::Bind(zmq::socket_type::pub, "tcp://127.0.0.1:" + std::to_string(a.port_base + 0));
+    if (!pub.ok()) {
+      std::fprintf(stderr, "latency_bench: capture_pub: %s\n", pub.status().ToString().c_str());
+      return 1;
+    }
+    replay_pub = std::move(pub).value();
+  }
   std::thread zmq_thread([&] { ZmqLoop(a, &obs, &stop); });
+  std::thread replay_thread;
+  if (replay) {
+    replay_thread = std::thread([&] { ReplayLoop(replay_frames, &*replay_pub, &stop, &replay_published, &replay_skipped); });
+  }
 
   const std::string exe = a.hullcast.empty() ? std::string(HULLCAST_BINARY_DIR) + "/app/hullcast" : a.hullcast;
   std::vector<std::string> args = {exe, "studio", "--config", config, "--timeout", std::to_string(int(a.timeout_s))};
-  if (!a.track) args.insert(args.end(), {"--without", "track"});
+  std::vector<std::string> without;
+  if (!a.track) without.push_back("track");
+  if (replay) without.insert(without.end(), {"sim", "capture"});
+  for (const auto& w : without) args.insert(args.end(), {"--without", w});
   const pid_t studio = Spawn(args, log);
   if (studio <= 0) return 1;
 
@@ -389,7 +574,8 @@ int main(int argc, char** argv) {
   const Deadline deadline(std::chrono::milliseconds(static_cast<int64_t>(a.timeout_s * 1000)));
   std::map<int, ProcCpu> cpu0;
   double self0 = 0;
-  int64_t window0 = 0;
+  int64_t window0 = 0, last_load_sample = 0;
+  std::vector<double> load_samples;  // 1-min load average, every second of the window
   bool exited = false;
   int status = 0;
   while (!deadline.Expired()) {
@@ -402,6 +588,10 @@ int main(int argc, char** argv) {
       cpu0 = ChildrenCpu(studio);
       self0 = SelfCpuSeconds();
       window0 = MonotonicNanos();
+    }
+    if (window0 > 0 && MonotonicNanos() - last_load_sample >= 1'000'000'000) {
+      last_load_sample = MonotonicNanos();
+      load_samples.push_back(std::stod(LoadAverage()));
     }
     if (n >= static_cast<size_t>(a.warmup + a.frames)) break;
     if (waitpid(studio, &status, WNOHANG) == studio) {
@@ -430,6 +620,7 @@ int main(int argc, char** argv) {
   ws.Stop();
   stop = true;
   zmq_thread.join();
+  if (replay_thread.joinable()) replay_thread.join();
 
   // --- the breakdown ---------------------------------------------------------------
   std::lock_guard lock(obs.mu);
@@ -441,44 +632,56 @@ int main(int argc, char** argv) {
   }
   const uint64_t first = ids[a.warmup], last = ids.back();
 
-  // Fake camera fills (trigger log): the frame a fill belongs to is the tick
-  // before it (software trigger: exposure follows its trigger by < 1 period).
-  std::map<std::pair<uint64_t, int>, int64_t> fill;  // (frame id, camera) → fill wall
+  // Fake camera fills (trigger log), matched to the views exactly by camera
+  // and camera timestamp (SilhouetteFrame.exposure_camera_ns is the buffer
+  // timestamp the fake camera logged as timestamp_ns): a trigger the camera
+  // executes late then shows as trigger → exposure, not as transfer time.
+  // Views without a match (another device, log lines lost) are counted.
+  std::map<std::pair<int, int64_t>, int64_t> fill;  // (camera, camera timestamp) → fill wall
   {
     std::ifstream in(dir / "triggers.jsonl");
     for (std::string line; std::getline(in, line);) {
       int camera = -1;
-      long long wall = 0;
-      const size_t c = line.find("\"camera\":"), w = line.find("\"wall_ns\":");
-      if (c == std::string::npos || w == std::string::npos) continue;
-      if (std::sscanf(line.c_str() + c + 9, "%d", &camera) != 1 || std::sscanf(line.c_str() + w + 10, "%lld", &wall) != 1)
+      long long wall = 0, stamp = 0;
+      const size_t c = line.find("\"camera\":"), w = line.find("\"wall_ns\":"), t = line.find("\"timestamp_ns\":");
+      if (c == std::string::npos || w == std::string::npos || t == std::string::npos) continue;
+      if (std::sscanf(line.c_str() + c + 9, "%d", &camera) != 1 || std::sscanf(line.c_str() + w + 10, "%lld", &wall) != 1 ||
+          std::sscanf(line.c_str() + t + 15, "%lld", &stamp) != 1)
         continue;
-      const uint64_t id = static_cast<uint64_t>(wall / kPeriodNs);
-      if (id >= first && id <= last) fill[{id, camera}] = wall;
+      fill[{camera, stamp}] = wall;
     }
   }
+  size_t views_unmatched = 0;
 
   Row trig_fill{"trigger -> exposure (fake camera fill) [view]"}, fill_recv{"exposure -> host receive (GVSP) [view]"},
       recv_pub{"receive -> view published (silhouette) [view]"}, trig_first{"trigger -> first view received"},
       trig_cap{"trigger -> capture (last view published)"}, cap_asm{"capture -> assembled"},
-      asm_rs{"assembled -> recon start"}, recon{"recon start -> end (EPVH)"}, re_pub{"recon end -> published (sequencer)"},
+      asm_rs{"assembled -> recon start"}, recon{"recon start -> end (worker)"},
+      r_epvh{"  of which EPVH (prepare .. topology)"}, r_colour{"  of which colour (JPEG decode, visibility)"},
+      r_encode{"  of which geometry out (raw arrays / Draco)"}, re_pub{"recon end -> published (sequencer)"},
       pub_gw{"published -> gateway received"}, gw{"gateway received -> sent (encode, fan-out)"},
       gw_br{"gateway sent -> browser receive"}, pub_native{"published -> native client receive"},
       t_browser{"TRIGGER -> BROWSER (WebSocket raw)"}, t_native{"trigger -> native client (ZeroMQ), baseline"},
       first_browser{"first view received -> browser (e2e figure)"};
-  size_t measured = 0, ws_measured = 0, partial = 0;
+  size_t measured = 0, ws_measured = 0, partial = 0, empty = 0;
   for (uint64_t id : ids) {
     if (id < first) continue;
     const NativeRec& n = obs.native[id];
+    if (n.empty) {
+      ++empty;
+      continue;
+    }
     const int64_t T = static_cast<int64_t>(id) * kPeriodNs;
     const auto& t = n.times;
     ++measured;
     partial += n.partial ? 1 : 0;
     if (auto v = obs.views.find(id); v != obs.views.end()) {
       for (const ViewRec& r : v->second) {
-        if (auto f = fill.find({id, r.camera}); f != fill.end()) {
+        if (auto f = fill.find({r.camera, r.exposure_camera}); f != fill.end()) {
           trig_fill.ms.push_back(Ms(f->second, T));
           fill_recv.ms.push_back(Ms(r.receive_wall, f->second));
+        } else if (!replay) {
+          ++views_unmatched;
         }
         recv_pub.ms.push_back(Ms(r.publish_wall, r.receive_wall));
       }
@@ -488,6 +691,21 @@ int main(int argc, char** argv) {
     cap_asm.ms.push_back(Ms(t.assembled_wall_ns(), t.capture_wall_ns()));
     asm_rs.ms.push_back(Ms(t.recon_start_wall_ns(), t.assembled_wall_ns()));
     recon.ms.push_back(Ms(t.recon_end_wall_ns(), t.recon_start_wall_ns()));
+    {
+      // Sub-stages from the worker's stage stamps (recon/worker.cc): ends of
+      // the EPVH stages, then colour, then the geometry going into the message.
+      int64_t epvh_end = 0, colour_end = 0;
+      for (const auto& e : t.extra()) {
+        if (e.stage() == "epvh_topology") epvh_end = e.wall_ns();
+        if (e.stage() == "colour") colour_end = e.wall_ns();
+      }
+      if (epvh_end > 0) {
+        r_epvh.ms.push_back(Ms(epvh_end, t.recon_start_wall_ns()));
+        const int64_t finished = colour_end > 0 ? colour_end : epvh_end;
+        if (colour_end > 0) r_colour.ms.push_back(Ms(colour_end, epvh_end));
+        r_encode.ms.push_back(Ms(t.recon_end_wall_ns(), finished));
+      }
+    }
     re_pub.ms.push_back(Ms(t.published_wall_ns(), t.recon_end_wall_ns()));
     pub_native.ms.push_back(Ms(n.recv_wall, t.published_wall_ns()));
     t_native.ms.push_back(Ms(n.recv_wall, T));
@@ -503,10 +721,14 @@ int main(int argc, char** argv) {
   }
   const uint64_t span = last - first + 1;
   std::printf("\nframes %" PRIu64 "..%" PRIu64 " (%" PRIu64 " triggers): native client received %zu (%.1f %%), "
-              "browser %zu (%.1f %%), partial %zu\n",
-              first, last, span, measured, 100.0 * measured / span, ws_measured, 100.0 * ws_measured / span, partial);
-  std::printf("per-stage latency (wall clock; trigger = frame id x 40 ms, capture frame_id_origin wall):\n");
-  for (const Row* r : {&trig_fill, &fill_recv, &recv_pub, &trig_first, &trig_cap, &cap_asm, &asm_rs, &recon, &re_pub,
+              "browser %zu (%.1f %%), partial %zu; %zu empty-stage frames not measured\n",
+              first, last, span, measured, 100.0 * measured / span, ws_measured, 100.0 * ws_measured / span, partial,
+              empty);
+  std::printf("per-stage latency (wall clock; trigger = frame id x 40 ms, capture frame_id_origin wall; %zu views "
+              "without a trigger-log match):\n",
+              views_unmatched);
+  for (const Row* r : {&trig_fill, &fill_recv, &recv_pub, &trig_first, &trig_cap, &cap_asm, &asm_rs, &recon, &r_epvh,
+                       &r_colour, &r_encode, &re_pub,
                        &pub_gw, &gw, &gw_br, &pub_native}) {
     PrintRow(*r);
   }
@@ -516,10 +738,24 @@ int main(int argc, char** argv) {
   PrintRow(first_browser);
   const double p99 = t_browser.ms.empty() ? NAN : server::Percentile(t_browser.ms, 0.99);
   const double p99_native = t_native.ms.empty() ? NAN : server::Percentile(t_native.ms, 0.99);
-  std::printf("  figure: trigger-to-browser p50 %.1f ms, p99 %.1f ms (target p99 <= 60 ms: %s); native baseline p99 "
-              "%.1f ms (browser/native %.2fx); Kinovis (published) 150-200 ms: p99 is %.2fx of 150 ms\n",
+  double load_min = NAN, load_max = NAN, load_mean = NAN;
+  if (!load_samples.empty()) {
+    load_min = *std::min_element(load_samples.begin(), load_samples.end());
+    load_max = *std::max_element(load_samples.begin(), load_samples.end());
+    double sum = 0;
+    for (double l : load_samples) sum += l;
+    load_mean = sum / load_samples.size();
+  }
+  std::printf("  figure%s: trigger-to-browser p50 %.1f ms, p99 %.1f ms (target p99 <= 60 ms: %s) at load %.2f "
+              "(1-min average over the window: min %.2f, max %.2f, 2 cores); native baseline p99 %.1f ms "
+              "(browser/native %.2fx); Kinovis (published) 150-200 ms: p99 is %.2fx of 150 ms\n",
+              replay ? " (replay: views published -> browser, the recon + server half)" : "",
               t_browser.ms.empty() ? NAN : server::Percentile(t_browser.ms, 0.5), p99, p99 <= 60 ? "met" : "NOT met",
-              p99_native, p99 / p99_native, p99 / 150.0);
+              load_mean, load_min, load_max, p99_native, p99 / p99_native, p99 / 150.0);
+  if (replay) {
+    std::printf("  replay: %" PRIu64 " frames published, %" PRIu64 " ticks skipped by the bench itself\n",
+                replay_published.load(), replay_skipped.load());
+  }
 
   // Bytes per mesh frame: the gateway's encoders on the frames received.
   double raw_bytes = 0, draco_bytes = 0, proto_bytes = 0, draco_ms = 0;
@@ -546,15 +782,32 @@ int main(int argc, char** argv) {
                 proto_bytes / coded);
   }
   if (window_s > 0) {
-    std::printf("CPU over the %.1f s window (%% of one core):", window_s);
+    std::printf("CPU over the %.1f s window (%% of one core; threads >= 1%%, same-named threads summed):\n", window_s);
     double total = 0;
     for (const auto& [pid, p] : cpu1) {
-      const double before = cpu0.count(pid) ? cpu0.at(pid).seconds : 0;
-      const double pct = 100.0 * (p.seconds - before) / window_s;
+      const ProcCpu* before = cpu0.count(pid) ? &cpu0.at(pid) : nullptr;
+      const double pct = 100.0 * (p.seconds - (before ? before->seconds : 0)) / window_s;
       total += pct;
-      std::printf(" %s %.0f%%", p.name.c_str(), pct);
+      std::map<std::string, std::pair<double, int>> by_name;  // thread name → (%, count)
+      for (const auto& [tid, t] : p.threads) {
+        double t0 = 0;
+        if (before) {
+          if (auto b = before->threads.find(tid); b != before->threads.end()) t0 = b->second.second;
+        }
+        auto& slot = by_name[t.first];
+        slot.first += 100.0 * (t.second - t0) / window_s;
+        ++slot.second;
+      }
+      std::vector<std::pair<double, std::string>> top;
+      for (const auto& [name, v] : by_name) {
+        if (v.first >= 1.0) top.push_back({v.first, name + (v.second > 1 ? " x" + std::to_string(v.second) : "")});
+      }
+      std::sort(top.rbegin(), top.rend());
+      std::printf("  %-18s %4.0f%% (pid %d):", p.name.c_str(), pct, pid);
+      for (const auto& [v, name] : top) std::printf(" %s %.0f%%", name.c_str(), v);
+      std::printf("\n");
     }
-    std::printf(", room total %.0f%%, bench %.0f%%\n", total, 100.0 * (self1 - self0) / window_s);
+    std::printf("  room total %.0f%%, bench %.0f%%\n", total, 100.0 * (self1 - self0) / window_s);
   }
   std::printf("load average after: %s (2 cores shared with the other engineers)\n", load_after.c_str());
   return 0;

@@ -97,12 +97,35 @@ TEST(Assembler, InterleavedFramesAreGroupedByFrameId) {
   std::vector<v1::ViewSet> out;
   ASSERT_TRUE(a.AddView(View("cam00", 1), 0, &out).ok());
   ASSERT_TRUE(a.AddView(View("cam00", 2), 1, &out).ok());
-  ASSERT_TRUE(a.AddView(View("cam01", 2), 2, &out).ok());
-  ASSERT_TRUE(a.AddView(View("cam01", 1), 3, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 1), 2, &out).ok());
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_TRUE(a.AddView(View("cam01", 2), 3, &out).ok());
   ASSERT_EQ(out.size(), 2u);
-  EXPECT_EQ(out[0].frame_id(), 2u);  // completed first
-  EXPECT_EQ(out[1].frame_id(), 1u);
+  EXPECT_EQ(out[0].frame_id(), 1u);
+  EXPECT_EQ(out[1].frame_id(), 2u);
   EXPECT_EQ(a.summary().complete, 2u);
+}
+
+// A source that reorders one camera's views (camera_streams_in_order off):
+// frames are still grouped by id, and a complete frame closes the open frames
+// below it first (frames leave in id order), so the reordered view is late.
+TEST(Assembler, ReorderedStreamFramesLeaveInIdOrder) {
+  AssemblerOptions o = Options(2, 1);
+  o.camera_streams_in_order = false;
+  Assembler a(o);
+  std::vector<v1::ViewSet> out;
+  ASSERT_TRUE(a.AddView(View("cam00", 1), 0, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam00", 2), 1, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 2), 2, &out).ok());
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].frame_id(), 1u);
+  EXPECT_TRUE(out[0].partial());
+  EXPECT_EQ(out[1].frame_id(), 2u);
+  EXPECT_FALSE(out[1].partial());
+  EXPECT_EQ(a.summary().closed_in_order, 1u);
+  ASSERT_TRUE(a.AddView(View("cam01", 1), 3, &out).ok());
+  EXPECT_EQ(a.summary().late, 1u);
+  EXPECT_EQ(out.size(), 2u);
 }
 
 TEST(Assembler, DeadlineEmitsPartialFrameWithMissingIds) {
@@ -328,15 +351,87 @@ TEST(Assembler, ViewThatDroppedFramesSettlesTheFramesItLeftOut) {
   EXPECT_EQ(a.summary().in_flight, 1u);  // frame 6 is open
 }
 
-// Without dropped_before a later view says nothing about an earlier frame
-// (views of one camera may be reordered): that frame still waits.
-TEST(Assembler, LaterViewWithoutDropsDoesNotSettle) {
-  Assembler a(Options(2, 1));
+// With camera_streams_in_order off, a later view without dropped_before says
+// nothing about an earlier frame (the source may reorder a camera's views):
+// that frame still waits.
+TEST(Assembler, LaterViewWithoutDropsDoesNotSettleAReorderingSource) {
+  AssemblerOptions o = Options(2, 1);
+  o.camera_streams_in_order = false;
+  Assembler a(o);
   std::vector<v1::ViewSet> out;
   ASSERT_TRUE(a.AddView(View("cam00", 1), 0, &out).ok());
   ASSERT_TRUE(a.AddView(View("cam01", 2), 1 * kMs, &out).ok());
   EXPECT_TRUE(out.empty());
   EXPECT_EQ(a.summary().settled, 0u);
+}
+
+// In-order camera streams (capture): a camera that delivered frame f + 1 will
+// not deliver f, so f closes as soon as its other views are in — no deadline.
+TEST(Assembler, ViewOfALaterFrameSettlesTheFrameItsCameraLeftOut) {
+  Assembler a(Options(3, 2));
+  std::vector<v1::ViewSet> out;
+  ASSERT_TRUE(a.AddView(View("cam00", 7), 0, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 7), 1 * kMs, &out).ok());
+  EXPECT_TRUE(out.empty());  // waits for cam02
+  ASSERT_TRUE(a.AddView(View("cam02", 8), 40 * kMs, &out).ok());
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].frame_id(), 7u);
+  EXPECT_TRUE(out[0].partial());
+  ASSERT_EQ(out[0].missing_camera_ids_size(), 1);
+  EXPECT_EQ(out[0].missing_camera_ids(0), "cam02");
+  EXPECT_EQ(a.summary().settled, 1u);
+  // cam02's view of frame 7, had it come after all, is late.
+  ASSERT_TRUE(a.AddView(View("cam02", 7), 41 * kMs, &out).ok());
+  EXPECT_EQ(a.summary().late, 1u);
+}
+
+// A camera that stopped delivering (its newest view absent_after_frames ids
+// behind) is not waited for: later frames close when the others are in.
+TEST(Assembler, AbsentCameraIsNotWaitedFor) {
+  AssemblerOptions o = Options(3, 2);
+  o.absent_after_frames = 2;
+  Assembler a(o);
+  std::vector<v1::ViewSet> out;
+  for (const char* cam : {"cam00", "cam01", "cam02"}) ASSERT_TRUE(a.AddView(View(cam, 10), 0, &out).ok());
+  ASSERT_EQ(out.size(), 1u);
+  // cam02 goes silent. Frame 11 (one behind its last view) still waits for it
+  // until the deadline...
+  ASSERT_TRUE(a.AddView(View("cam00", 11), 40 * kMs, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 11), 41 * kMs, &out).ok());
+  EXPECT_EQ(out.size(), 1u);
+  EXPECT_EQ(a.NextDeadline(), std::optional<int64_t>(100 * kMs));
+  // ...frame 12 does not, and closes frame 11 before it (id order).
+  ASSERT_TRUE(a.AddView(View("cam00", 12), 80 * kMs, &out).ok());
+  EXPECT_EQ(out.size(), 1u);
+  ASSERT_TRUE(a.AddView(View("cam01", 12), 81 * kMs, &out).ok());
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[1].frame_id(), 11u);
+  EXPECT_EQ(out[2].frame_id(), 12u);
+  EXPECT_TRUE(out[2].partial());
+  EXPECT_EQ(a.summary().closed_in_order, 1u);
+  EXPECT_EQ(a.summary().settled, 1u);
+  // Back in step: expected again.
+  ASSERT_TRUE(a.AddView(View("cam00", 13), 120 * kMs, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam02", 13), 121 * kMs, &out).ok());
+  EXPECT_EQ(out.size(), 3u);  // waits for cam01
+  ASSERT_TRUE(a.AddView(View("cam01", 13), 122 * kMs, &out).ok());
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_FALSE(out[3].partial());
+}
+
+// Frames leave in id order even when a later frame's deadline comes first
+// (its first view arrived before any view of the earlier frame).
+TEST(Assembler, DeadlineOfALaterFrameClosesTheEarlierFirst) {
+  AssemblerOptions o = Options(3, 1);
+  o.absent_after_frames = 0;
+  Assembler a(o);
+  std::vector<v1::ViewSet> out;
+  ASSERT_TRUE(a.AddView(View("cam00", 21), 0, &out).ok());
+  ASSERT_TRUE(a.AddView(View("cam01", 20), 10 * kMs, &out).ok());
+  a.Poll(60 * kMs, &out);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].frame_id(), 20u);
+  EXPECT_EQ(out[1].frame_id(), 21u);
 }
 
 }  // namespace

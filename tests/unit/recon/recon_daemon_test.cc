@@ -28,6 +28,15 @@ TEST(ReconOptions, DefaultsFromTheEmbeddedRoom) {
   EXPECT_EQ(o->assembler.expected_camera_ids[0], "cam00");
   // 1.5 frame periods at 25 Hz.
   EXPECT_EQ(o->assembler.deadline_ns, 60'000'000);
+  // Latency policy (issue 6 item 7): a camera's view behind its later view is
+  // not waited for (absent cameras only on request), ViewSets older than 25
+  // frame periods are stale, and the sequencer's
+  // wait runs from assembly with a small slack (frames leave the assembler in
+  // id order).
+  EXPECT_EQ(o->assembler.absent_after_frames, 0u);
+  EXPECT_TRUE(o->assembler.camera_streams_in_order);
+  EXPECT_EQ(o->worker.max_age_ns, 1'000'000'000);
+  EXPECT_EQ(o->sequencer.wait_slack_ns, 5'000'000);
   EXPECT_TRUE(o->Validate().ok());
 }
 
@@ -35,7 +44,7 @@ TEST(ReconOptions, SectionKeysAreRead) {
   auto o = ReconOptions::FromConfig(WithRecon(
       "recon:\n  workers: 3\n  min_cameras: 6\n  deadline_ms: 45.5\n  max_frames_in_flight: 5\n"
       "  reorder_window: 4\n  max_wait_ms: 80\n  worker_queue: 3\n  push_hwm: 1\n  calibration: cal.yaml\n"
-      "  summary_interval_s: 0\n  epvh_parallel: false\n"));
+      "  summary_interval_s: 0\n  epvh_parallel: false\n  absent_after_frames: 4\n  max_age_ms: 0\n"));
   ASSERT_TRUE(o.ok()) << o.status().ToString();
   EXPECT_EQ(o->workers, 3);
   EXPECT_EQ(o->assembler.min_cameras, 6u);
@@ -48,6 +57,10 @@ TEST(ReconOptions, SectionKeysAreRead) {
   EXPECT_EQ(o->calibration, "cal.yaml");
   EXPECT_EQ(o->summary_interval_s, 0.0);
   EXPECT_FALSE(o->worker.epvh.parallel);
+  EXPECT_EQ(o->assembler.absent_after_frames, 4u);
+  EXPECT_EQ(o->worker.max_age_ns, 0);
+  EXPECT_FALSE(ReconOptions::FromConfig(WithRecon("recon:\n  max_age_ms: -1\n")).ok());
+  EXPECT_FALSE(ReconOptions::FromConfig(WithRecon("recon:\n  absent_after_frames: -1\n")).ok());
 }
 
 // The live worker's keys live in the same recon: section.

@@ -231,7 +231,7 @@ TEST(Sequencer, AdaptiveWaitFollowsTheWorkerPoolTime) {
   Sequencer slow(o);
   slow.Add(TimedMesh(1, 1, 401), 0, &out);
   EXPECT_EQ(slow.WaitNs(), 250 * kMs);
-  o.wait_slack_ns = 60 * kMs;  // the assembler's deadline
+  o.wait_slack_ns = 60 * kMs;  // an assembler that does not emit in order
   Sequencer slack(o);
   slack.Add(TimedMesh(1, 2, 10), 0, &out);
   EXPECT_EQ(slack.WaitNs(), 76 * kMs);
@@ -239,6 +239,37 @@ TEST(Sequencer, AdaptiveWaitFollowsTheWorkerPoolTime) {
   Sequencer fixed(o);
   fixed.Add(TimedMesh(1, 2, 10), 0, &out);
   EXPECT_EQ(fixed.WaitNs(), 250 * kMs);
+}
+
+// The wait runs from the head's assembled time (its predecessor left the
+// assembler before it), read on the sequencer's clock; an implausible
+// assembled time (ahead of the clock, or older than max_wait) falls back to
+// the arrival.
+TEST(Sequencer, WaitRunsFromTheHeadsAssembledTime) {
+  SequencerOptions o = Options(8, 250);
+  o.wait_factor = 2.0;
+  o.min_wait_ns = 5 * kMs;
+  o.wait_slack_ns = 0;
+  int64_t wall = 0;  // the wall clock tracks now_ns here
+  Sequencer s(o, [&] { return wall; });
+  std::vector<v1::MeshFrame> out;
+  wall = 30 * kMs;
+  s.Add(TimedMesh(1, 20, 28), 30 * kMs, &out);  // pool time 8 ms: wait 16 ms from 20 ms
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(36 * kMs));
+  wall = 36 * kMs;
+  s.Poll(36 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(1u));
+  // Frame 2 dropped upstream: frame 3 (assembled at 60, here at 68) goes at 76, not 84.
+  wall = 68 * kMs;
+  s.Add(TimedMesh(3, 60, 66), 68 * kMs, &out);
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(76 * kMs));
+  wall = 76 * kMs;
+  s.Poll(76 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 3u));
+  // Assembled "in the future" (another host's clock ahead): from the arrival.
+  wall = 100 * kMs;
+  s.Add(TimedMesh(5, 150, 156), 100 * kMs, &out);
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(116 * kMs));
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/clock.h"
 #include "core/mesh.h"
 #include "proto/convert.h"
 #include "recon/contours.h"
@@ -180,6 +181,28 @@ TEST_F(WorkerTest, UnusableViewsAreSkippedAndCounted) {
   EXPECT_EQ(mesh->stats().camera_count(), 13u);
   EXPECT_TRUE(mesh->stats().partial());
   EXPECT_EQ(worker->summary().skipped_views, 3u);
+}
+
+// A ViewSet that waited longer than max_age_ns (hidden queues of a saturated
+// pool) is dropped unbuilt and counted as stale, not as an error.
+TEST_F(WorkerTest, StaleViewSetIsDroppedAndCounted) {
+  WorkerOptions o;
+  o.max_age_ns = 200'000'000;
+  auto worker = Worker::Create(*calibration_, o);
+  ASSERT_TRUE(worker.ok());
+  v1::ViewSet old = Set();
+  old.set_assembled_wall_ns(WallNanos() - 10'000'000'000);  // 10 s ago
+  auto r = worker->Process(old);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(worker->summary().stale, 1u);
+  EXPECT_EQ(worker->summary().errors, 0u);
+  v1::ViewSet fresh = Set();
+  fresh.set_assembled_wall_ns(WallNanos());
+  EXPECT_TRUE(worker->Process(fresh).ok());
+  EXPECT_EQ(worker->summary().built, 1u);
+  o.max_age_ns = -1;
+  EXPECT_FALSE(Worker::Create(*calibration_, o).ok());
 }
 
 TEST_F(WorkerTest, BadInputIsAnErrorAndTheWorkerGoesOn) {

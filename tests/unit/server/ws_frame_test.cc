@@ -82,6 +82,21 @@ TEST(WsFrame, DracoIsSmallerAndDecodesToTheSameMesh) {
     ASSERT_LT((decoded.value().positions[i] - mesh.positions[i]).norm(), 2e-4) << i;
 }
 
+// The empty stage gives empty hulls: a Draco client gets an empty RAW frame
+// (Draco itself crashes on zero vertices), never a crash of the gateway.
+TEST(WsFrame, EmptyMeshForADracoClientIsAnEmptyRawFrame) {
+  TriangleMesh empty;
+  const auto frame = SyntheticMeshFrame(3, 1'000'000'000, empty);
+  auto draco = EncodeWsMeshDraco(frame, StampsFromTimes(frame.times()));
+  ASSERT_TRUE(draco.ok()) << draco.status().ToString();
+  auto m = DecodeWsMesh(draco.value());
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  EXPECT_FALSE(m.value().flags & kWsFlagDraco);
+  EXPECT_EQ(m.value().frame_id, 3u);
+  EXPECT_EQ(m.value().vertex_count, 0u);
+  EXPECT_EQ(m.value().face_count, 0u);
+}
+
 TEST(WsFrame, InconsistentFrameIsRefused) {
   auto frame = SyntheticMeshFrame(1, 0, SyntheticBody(0, 6, 8));
   frame.set_faces(0, 1'000'000);  // index out of range
