@@ -121,7 +121,7 @@ float FrameGeometry::Diameter(uint32_t v) const {
   float& d = diameter_[v];
   if (!std::isnan(d)) return d < 0.0f ? kNaN : d;
   if (!scene_ && !scene_failed_) {
-    auto built = RayScene::Build(positions_, faces_);
+    auto built = RayScene::Build(positions_, faces_, /*fast_build=*/true);
     if (built.ok()) {
       scene_.emplace(std::move(*built));
     } else {

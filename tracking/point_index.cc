@@ -1,5 +1,6 @@
 #include "tracking/point_index.h"
 
+#include <cmath>
 #include <limits>
 
 #include <nanoflann.hpp>
@@ -44,6 +45,23 @@ uint32_t PointIndex::Nearest(const Eigen::Vector3d& query, double* distance_sq) 
   uint32_t index = 0;
   double d2 = 0.0;
   impl_->tree.knnSearch(query.data(), 1, &index, &d2);
+  if (distance_sq) *distance_sq = d2;
+  return index;
+}
+
+uint32_t PointIndex::NearestWithin(const Eigen::Vector3d& query, double max_distance_sq, double* distance_sq) const {
+  constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+  if (distance_sq) *distance_sq = std::numeric_limits<double>::infinity();
+  if (size() == 0 || !(max_distance_sq >= 0.0)) return kNone;
+  uint32_t index = kNone;
+  double d2 = 0.0;
+  nanoflann::KNNResultSet<double, uint32_t> result(1);
+  result.init(&index, &d2);
+  // The result set's worst distance is the search bound: start it at the
+  // limit (just above, so a point exactly at the limit is still found).
+  d2 = std::nextafter(max_distance_sq, std::numeric_limits<double>::infinity());
+  impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  if (result.size() == 0) return kNone;
   if (distance_sq) *distance_sq = d2;
   return index;
 }

@@ -42,15 +42,15 @@ RayScene::RayScene(RayScene&&) noexcept = default;
 RayScene& RayScene::operator=(RayScene&&) noexcept = default;
 
 Result<RayScene> RayScene::Build(const std::vector<Eigen::Vector3d>& positions,
-                                 const std::vector<Triangle>& faces) {
+                                 const std::vector<Triangle>& faces, bool fast_build) {
   RTCDevice device = SharedDevice();
   if (!device) return InternalError("embree: rtcNewDevice failed");
   RayScene out;
   out.impl_->scene = rtcNewScene(device);
   if (!out.impl_->scene) return InternalError("embree: rtcNewScene failed: " + DeviceErrorText(device));
   // Small scenes, rebuilt every frame: a compact, fast-to-build BVH.
-  rtcSetSceneBuildQuality(out.impl_->scene, RTC_BUILD_QUALITY_MEDIUM);
-  rtcSetSceneFlags(out.impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(out.impl_->scene, fast_build ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneFlags(out.impl_->scene, fast_build ? RTC_SCENE_FLAG_DYNAMIC | RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_ROBUST);
 
   size_t valid_faces = 0;
   for (const Triangle& t : faces) {
@@ -82,6 +82,7 @@ Result<RayScene> RayScene::Build(const std::vector<Eigen::Vector3d>& positions,
         ++k;
       }
     }
+    if (fast_build) rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_LOW);
     rtcCommitGeometry(geom);
     rtcAttachGeometry(out.impl_->scene, geom);
     rtcReleaseGeometry(geom);

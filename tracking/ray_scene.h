@@ -18,8 +18,11 @@ class RayScene {
  public:
   // Builds the acceleration structure (BVH) for the mesh's faces. Faces with an
   // out-of-range index are skipped. Fails only when Embree reports an error.
+  // `fast_build`: Embree's low build quality (a Morton-code BVH, several times
+  // cheaper to build, slower to trace): for a scene rebuilt every frame that
+  // traces only a few thousand rays (the tracker's shape diameters).
   static Result<RayScene> Build(const std::vector<Eigen::Vector3d>& positions,
-                                const std::vector<Triangle>& faces);
+                                const std::vector<Triangle>& faces, bool fast_build = false);
   ~RayScene();
   RayScene(RayScene&&) noexcept;
   RayScene& operator=(RayScene&&) noexcept;

@@ -93,7 +93,7 @@ Result<IcpResult> AlignSegment(const std::vector<Eigen::Vector3d>& source,
     for (size_t i = 0; i < source.size(); ++i) {
       const Eigen::Vector3d p = T * source[i];
       double d2 = 0.0;
-      const uint32_t j = target_index.Nearest(p, &d2);
+      const uint32_t j = std::isfinite(max_d2) ? target_index.NearestWithin(p, max_d2, &d2) : target_index.Nearest(p, &d2);
       if (j >= target.size() || d2 > max_d2) continue;
       if ((T.rotation * source_normals[i]).dot(target_normals[j]) < options.min_normal_cosine) continue;
       if (tgt && feature_mismatch(i, j)) {
@@ -132,8 +132,7 @@ std::vector<uint8_t> LostPoints(const std::vector<Eigen::Vector3d>& source, cons
   std::vector<uint8_t> lost(source.size(), 0);
   for (size_t i = 0; i < source.size(); ++i) {
     double d2 = 0.0;
-    target_index.Nearest(transform * source[i], &d2);
-    lost[i] = d2 > epsilon * epsilon ? 1 : 0;
+    lost[i] = target_index.NearestWithin(transform * source[i], epsilon * epsilon, &d2) == UINT32_MAX ? 1 : 0;
   }
   return lost;
 }

@@ -8,6 +8,10 @@
 #include <optional>
 #include <sstream>
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include "core/clock.h"
 #include "tracking/point_index.h"
 
@@ -51,6 +55,8 @@ Status TrackerOptions::Validate() const {
   if (retire_after_frames < 1) return InvalidArgumentError("tracker: retire_after_frames must be >= 1");
   if (refresh_frames < 0) return InvalidArgumentError("tracker: refresh_frames must be >= 0");
   if (!share(refresh_match_overlap)) return InvalidArgumentError("tracker: refresh_match_overlap not in [0,1]");
+  if (!share(refresh_keep_contained)) return InvalidArgumentError("tracker: refresh_keep_contained not in [0,1]");
+  if (!share(refresh_mutual_overlap)) return InvalidArgumentError("tracker: refresh_mutual_overlap not in [0,1]");
   if (refresh_retire_after < 1) return InvalidArgumentError("tracker: refresh_retire_after must be >= 1");
   if (min_vertices < 4 || min_faces < 4) return InvalidArgumentError("tracker: min_vertices and min_faces must be >= 4");
   return Status();
@@ -291,9 +297,16 @@ void Tracker::ComputeCover(const FrameGeometry& frame, Cover* cover) const {
   const double eps_sq = epsilon_ * epsilon_;
   {
     const PointIndex core_index(core_tracked), index(tracked);
-    for (size_t v = 0; v < n; ++v) {
+    // The nearest segment matters only within the adoption distance (step 4);
+    // bounded searches prune the rest of the trees.
+    const double reach = std::max(1.0, options_.adopt_epsilons) * epsilon_;
+    const double reach_sq = reach * reach;
+    // Vertices are independent (read-only trees, one output slot each): in
+    // parallel over blocks, the same result as serially.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 512), [&](const tbb::blocked_range<size_t>& range) {
+    for (size_t v = range.begin(); v < range.end(); ++v) {
       double d_sq = 0.0;
-      uint32_t k = core_index.Nearest(positions[v], &d_sq);
+      uint32_t k = core_index.NearestWithin(positions[v], reach_sq, &d_sq);
       if (k != UINT32_MAX) {
         cover->nearest[v] = static_cast<int32_t>(core_owner[k]);
         cover->distance[v] = static_cast<float>(std::sqrt(d_sq));
@@ -303,12 +316,13 @@ void Tracker::ComputeCover(const FrameGeometry& frame, Cover* cover) const {
         }
       }
       double o_sq = 0.0;
-      k = index.Nearest(positions[v], &o_sq);
+      k = index.NearestWithin(positions[v], std::min(d_sq, reach_sq), &o_sq);
       if (k == UINT32_MAX || o_sq >= d_sq) continue;
       cover->nearest[v] = static_cast<int32_t>(owner[k]);
       cover->distance[v] = static_cast<float>(std::sqrt(o_sq));
       if (o_sq <= eps_sq) cover->primary[v] = static_cast<int32_t>(owner[k]);
     }
+    });
   }
   // Every other segment within ε, found by growing each segment's primary
   // region over mesh edges while the vertices stay within ε of it (a
@@ -319,20 +333,25 @@ void Tracker::ComputeCover(const FrameGeometry& frame, Cover* cover) const {
   for (uint32_t v = 0; v < n; ++v) {
     if (cover->primary[v] >= 0) seeds[static_cast<size_t>(cover->primary[v])].push_back(v);
   }
+  // Segments are independent: each grows its region in parallel into its own
+  // lists (per-thread visit stamps), concatenated in segment order after, so
+  // the result is the serial one.
   const VertexGraph& graph = frame.graph();
-  std::vector<uint32_t> stamp(n, 0);
-  std::vector<uint32_t> queue;
-  for (size_t i = 0; i < segments_.size(); ++i) {
+  const size_t n_seg = segments_.size();
+  std::vector<std::vector<uint32_t>> grown(n_seg);
+  std::vector<std::vector<float>> grown_distance(n_seg);
+  tbb::enumerable_thread_specific<std::vector<uint32_t>> stamps([n] { return std::vector<uint32_t>(n, 0); });
+  tbb::parallel_for(size_t{0}, n_seg, [&](size_t i) {
+    std::vector<uint32_t>& stamp = stamps.local();
     const LiveSegment& seg = *segments_[i];
     const uint32_t gen = static_cast<uint32_t>(i + 1);
     const Rigid3d seed_from_frame = seg.frame_from_seed.Inverse();
-    queue.clear();
+    std::vector<uint32_t>& queue = grown[i];
+    std::vector<float>& dist = grown_distance[i];
     for (const uint32_t v : seeds[i]) {
       stamp[v] = gen;
       queue.push_back(v);
-      cover->m_vertex.push_back(v);
-      cover->m_segment.push_back(static_cast<uint32_t>(i));
-      cover->m_distance.push_back(cover->distance[v]);
+      dist.push_back(cover->distance[v]);
     }
     for (size_t q = 0; q < queue.size(); ++q) {
       const uint32_t u = queue[q];
@@ -342,15 +361,17 @@ void Tracker::ComputeCover(const FrameGeometry& frame, Cover* cover) const {
         stamp[w] = gen;
         if (cover->primary[w] < 0) continue;  // farther than ε from every segment
         double d_sq = 0.0;
-        seg.seed_index->Nearest(seed_from_frame * positions[w], &d_sq);
-        if (d_sq > eps_sq) continue;
+        if (seg.seed_index->NearestWithin(seed_from_frame * positions[w], eps_sq, &d_sq) == UINT32_MAX) continue;
         queue.push_back(w);
-        cover->m_vertex.push_back(w);
-        cover->m_segment.push_back(static_cast<uint32_t>(i));
-        cover->m_distance.push_back(static_cast<float>(std::sqrt(d_sq)));
+        dist.push_back(static_cast<float>(std::sqrt(d_sq)));
       }
     }
-    cover->members[i] = queue.size();
+  });
+  for (size_t i = 0; i < n_seg; ++i) {
+    cover->m_vertex.insert(cover->m_vertex.end(), grown[i].begin(), grown[i].end());
+    cover->m_segment.insert(cover->m_segment.end(), grown[i].size(), static_cast<uint32_t>(i));
+    cover->m_distance.insert(cover->m_distance.end(), grown_distance[i].begin(), grown_distance[i].end());
+    cover->members[i] = grown[i].size();
   }
 }
 
@@ -360,6 +381,15 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
   // it shares most (score: shared / union), one to one, best scores first.
   const auto& cands = segmentation.segments;
   const size_t n_live = segments_.size();
+  // Static segments overlap; they are compared by their primary regions (a
+  // partition of the frame, like the live segments' primary regions), so the
+  // band a segment shares with its neighbours does not decide its match.
+  std::vector<std::vector<uint32_t>> region(cands.size());
+  for (uint32_t v = 0; v < segmentation.primary.size(); ++v) {
+    const int32_t c = segmentation.primary[v];
+    if (c >= 0 && static_cast<size_t>(c) < cands.size()) region[static_cast<size_t>(c)].push_back(v);
+  }
+  auto members = [&](uint32_t c) -> const std::vector<uint32_t>& { return region[c]; };
   std::vector<size_t> primary_size(n_live, 0);
   for (const int32_t p : cover->primary) {
     if (p >= 0) ++primary_size[static_cast<size_t>(p)];
@@ -369,16 +399,17 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
     uint32_t cand, live;
   };
   std::vector<Pair> pairs;
-  std::vector<size_t> shared(n_live);
+  std::vector<size_t> shared(n_live), most_shared(n_live, 0);
   for (uint32_t c = 0; c < cands.size(); ++c) {
     std::fill(shared.begin(), shared.end(), 0);
-    for (const VertexId v : cands[c].vertices) {
-      const int32_t p = cover->primary[v.value];
+    for (const uint32_t v : members(c)) {
+      const int32_t p = cover->primary[v];
       if (p >= 0) ++shared[static_cast<size_t>(p)];
     }
     for (uint32_t j = 0; j < n_live; ++j) {
       if (shared[j] == 0) continue;
-      const double uni = static_cast<double>(cands[c].vertices.size() + primary_size[j] - shared[j]);
+      most_shared[j] = std::max(most_shared[j], shared[j]);
+      const double uni = static_cast<double>(members(c).size() + primary_size[j] - shared[j]);
       pairs.push_back({static_cast<double>(shared[j]) / uni, c, j});
     }
   }
@@ -392,6 +423,24 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
     if (match_of_live[p.live] >= 0 || match_of_cand[p.cand] >= 0) continue;
     match_of_live[p.live] = static_cast<int32_t>(p.cand);
     match_of_cand[p.cand] = static_cast<int32_t>(p.live);
+  }
+  if (options_.refresh_mutual_overlap < options_.refresh_match_overlap) {
+    // Second round among the leftovers: a live segment and a static segment
+    // that are each other's best remaining match (the static segmentation
+    // cut the part a little differently this time) keep the id.
+    std::vector<double> best_live(n_live, 0.0), best_cand(cands.size(), 0.0);
+    for (const Pair& p : pairs) {
+      if (match_of_live[p.live] >= 0 || match_of_cand[p.cand] >= 0) continue;
+      best_live[p.live] = std::max(best_live[p.live], p.score);
+      best_cand[p.cand] = std::max(best_cand[p.cand], p.score);
+    }
+    for (const Pair& p : pairs) {
+      if (p.score < options_.refresh_mutual_overlap) break;
+      if (match_of_live[p.live] >= 0 || match_of_cand[p.cand] >= 0) continue;
+      if (p.score < best_live[p.live] || p.score < best_cand[p.cand]) continue;
+      match_of_live[p.live] = static_cast<int32_t>(p.cand);
+      match_of_cand[p.cand] = static_cast<int32_t>(p.live);
+    }
   }
   // Matched: the segment's point set becomes the static segment's vertices,
   // in its seed coordinates (the thesis refines a segment by its tracking,
@@ -425,7 +474,13 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
   // mostly covers take their place (§3.4.1's repetition rule).
   std::vector<uint8_t> retire(n_live, 0);
   for (size_t j = 0; j < n_live; ++j) {
-    retire[j] = segments_[j]->unmatched_refreshes >= options_.refresh_retire_after ? 1 : 0;
+    // A segment that lies inside one static segment stands for a part the
+    // frame merged with others (an arm laid on the belly, §3.5): it is
+    // kept, tracked by ICP through the contact, not retired.
+    const bool contained = options_.refresh_keep_contained > 0.0 && primary_size[j] > 0 &&
+                           static_cast<double>(most_shared[j]) >=
+                               options_.refresh_keep_contained * static_cast<double>(primary_size[j]);
+    retire[j] = !contained && segments_[j]->unmatched_refreshes >= options_.refresh_retire_after ? 1 : 0;
   }
   std::vector<std::unique_ptr<LiveSegment>> kept;
   for (size_t j = 0; j < n_live; ++j) {
@@ -437,18 +492,25 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
     }
   }
   segments_ = std::move(kept);
-  ComputeCover(frame, cover);
-  const size_t n_now = segments_.size();
-  std::vector<size_t> count(n_now);
+  // An unmatched static segment is added unless a live segment kept without
+  // a match (one contained in a merged static segment) already holds most of
+  // its region in this frame's cover (§3.4.1's repetition rule). Matched
+  // segments now hold their own static regions, disjoint from this one; a
+  // retired segment's region is uncovered. (Proximity within ε is no test
+  // here: ε is wider than a hand or a neck, so the neighbours of a small
+  // part would always "cover" it.)
+  std::vector<size_t> count(n_live);
   for (uint32_t c = 0; c < cands.size(); ++c) {
-    if (match_of_cand[c] >= 0 || cands[c].vertices.size() < options_.region_min_vertices) continue;
+    if (match_of_cand[c] >= 0 || members(c).size() < options_.region_min_vertices) continue;
     std::fill(count.begin(), count.end(), 0);
-    for (const VertexId v : cands[c].vertices) {
-      const int32_t p = cover->primary[v.value];
-      if (p >= 0 && static_cast<size_t>(p) < n_now) ++count[static_cast<size_t>(p)];
+    for (const uint32_t v : members(c)) {
+      const int32_t p = cover->primary[v];
+      if (p >= 0 && !retire[static_cast<size_t>(p)] && match_of_live[static_cast<size_t>(p)] < 0) {
+        ++count[static_cast<size_t>(p)];
+      }
     }
     const size_t most = count.empty() ? 0 : *std::max_element(count.begin(), count.end());
-    if (static_cast<double>(most) >= options_.candidate_repeat_overlap * static_cast<double>(cands[c].vertices.size())) {
+    if (static_cast<double>(most) >= options_.candidate_repeat_overlap * static_cast<double>(members(c).size())) {
       continue;
     }
     std::vector<uint32_t> vs;
@@ -581,8 +643,8 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
       size_t n_lost = 0;
       for (size_t k = 0; k < seg.points.size(); ++k) {
         double d_sq = 0.0;
-        const uint32_t v = frame->index().Nearest(seg.frame_from_seed * seg.points[k], &d_sq);
-        const bool lost = v == UINT32_MAX || d_sq > eps_sq;
+        const uint32_t v = frame->index().NearestWithin(seg.frame_from_seed * seg.points[k], eps_sq, &d_sq);
+        const bool lost = v == UINT32_MAX;
         seg.nearest_vertex[k] = lost ? UINT32_MAX : v;
         seg.lost_bits[k] = (seg.lost_bits[k] << 1) | (lost ? 1u : 0u);
         n_lost += lost ? 1 : 0;
@@ -606,7 +668,13 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
           seg.Rebuild(options_.icp_points_per_segment);
         }
       }
-      seg.history.emplace_back(frame_id, seg.frame_from_seed);
+      // A frame sent again (a publisher repeating frame 0 until a subscriber
+      // joins) replaces its pose: the history has one entry per frame.
+      if (!seg.history.empty() && seg.history.back().first == frame_id) {
+        seg.history.back().second = seg.frame_from_seed;
+      } else {
+        seg.history.emplace_back(frame_id, seg.frame_from_seed);
+      }
       while (seg.history.size() > static_cast<size_t>(options_.window_frames)) seg.history.pop_front();
     }
   }

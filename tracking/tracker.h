@@ -93,18 +93,33 @@ struct TrackerOptions {
   int retire_after_frames = 5;
   // Every `refresh_frames` frames (0 = never) the frame is segmented (§2) and
   // each static segment is matched one to one with the live segment whose
-  // primary region it shares most (shared / union ≥ refresh_match_overlap);
-  // a matched segment takes the static segment's vertices as its point set
-  // (same id, seed frame and pose). A live segment unmatched at
-  // `refresh_retire_after` refreshes in a row is retired; unmatched static
-  // segments no live segment mostly covers are added.
-  // Defaults measured on the simulator's dance through EPVH hulls (100
-  // frames): every 5 frames, match ≥ 0.5, retire at the first miss gave
-  // temporal coherence 0.83 against 0.74 for (10, 0.3, 2) and 0.59 without
-  // refresh; every 3 frames 0.88 at twice the new ids and segmentations.
-  int refresh_frames = 5;
+  // primary region it shares most (shared / union of the two primary
+  // regions ≥ refresh_match_overlap); a matched segment takes the static
+  // segment's vertices as its point set (same id, seed frame and pose). A
+  // live segment unmatched at `refresh_retire_after` refreshes in a row is
+  // retired; an unmatched static segment is added unless a kept unmatched
+  // live segment holds most of its primary region.
+  // Defaults measured on the simulator's dance and handshake through EPVH
+  // hulls (200 frames each): every 7 frames, match ≥ 0.5, retire at the
+  // first miss gave temporal coherence 0.906 / 0.921 (baseline 0.850 /
+  // 0.843) at Rand 0.932 / 0.967 (baseline's equal); every 5 frames 0.898 /
+  // 0.935 with 25 % more ids, every 4 0.927 / 0.936 with twice the ids on
+  // the handshake; retiring at the second miss keeps drifted segments
+  // (coherence 0.80-0.86).
+  int refresh_frames = 7;
   double refresh_match_overlap = 0.5;
   int refresh_retire_after = 1;
+  // An unmatched live segment whose primary region lies inside one static
+  // segment for at least this share is not retired (0 = off): it stands for
+  // a part the frame merged with others (§3.5). Measured: 0.8 raises the
+  // dance's Rand index to 0.935 (above the baseline) but its coherence
+  // falls to 0.85 (the kept segments slide over the merged parts), so off.
+  double refresh_keep_contained = 0.0;
+  // Leftover live and static segments that are each other's best match with
+  // at least this score are matched too (>= refresh_match_overlap = off).
+  // Measured: 0.3-0.45 cut the ids by a third but coherence falls to
+  // 0.83-0.89 on the dance (a re-cut segment keeps an id of another part), so off.
+  double refresh_mutual_overlap = 1.0;
   // Report each segment's points in frame coordinates (TrackedSegment::points).
   bool report_points = false;
   // Meshes with fewer vertices / faces are degenerate: a warning, no update.

@@ -8,8 +8,9 @@
 // Scenes: two analytic stick figures swinging their arms while walking
 // (marching-tetrahedra meshes, two resolutions: ~5k and ~13k vertices), and,
 // when the simulator and recon are built, EPVH hulls of the simulator's
-// dance and handshake. Wall and thread-CPU medians are printed: on a shared
-// machine thread-CPU is the figure to compare (the tracker is single-threaded).
+// dance and handshake. Wall, thread-CPU and process-CPU medians are printed: on a shared
+// machine CPU time is the figure to compare; process CPU counts the cover
+// and the BVH builds that run on oneTBB worker threads.
 //
 // Usage: tracking_online_bench [frames] [--no-features]   (default 30 frames per
 // scene; --no-features: ICP rejects pairs by normal and distance only, to show
@@ -41,6 +42,14 @@ using namespace hullcast::tracking;
 double ThreadCpuMs() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// All threads of the process: the tracker's cover runs in parallel (oneTBB),
+// so the calling thread's CPU time is no longer all of its work.
+double ProcessCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
@@ -84,13 +93,13 @@ void Run(const std::string& name, const std::vector<TriangleMesh>& frames) {
     std::printf("%s: %s\n", name.c_str(), tracker.status().ToString().c_str());
     return;
   }
-  std::vector<double> wall, cpu, segs, features, icp, cover;
+  std::vector<double> wall, cpu, pcpu, segs, features, icp, cover;
   size_t resegmented = 0, vertices = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
-    const double c0 = ThreadCpuMs();
+    const double c0 = ThreadCpuMs(), p0 = ProcessCpuMs();
     Stopwatch w;
     const TrackerFrame f = tracker->Track(frames[i], FrameId(i));
-    const double ms = w.ElapsedMs(), cms = ThreadCpuMs() - c0;
+    const double ms = w.ElapsedMs(), cms = ThreadCpuMs() - c0, pms = ProcessCpuMs() - p0;
     vertices += frames[i].num_vertices();
     if (f.summary.resegmented) {
       ++resegmented;
@@ -98,6 +107,7 @@ void Run(const std::string& name, const std::vector<TriangleMesh>& frames) {
     }
     wall.push_back(ms);
     cpu.push_back(cms);
+    pcpu.push_back(pms);
     segs.push_back(static_cast<double>(f.summary.live_segments));
     features.push_back(f.summary.ms_features);
     icp.push_back(f.summary.ms_icp);
@@ -105,24 +115,28 @@ void Run(const std::string& name, const std::vector<TriangleMesh>& frames) {
   }
   // Baseline: every frame segmented on its own, ids carried by overlap.
   OverlapIdMatcher matcher;
-  std::vector<double> base_wall, base_cpu;
+  std::vector<double> base_wall, base_cpu, base_pcpu;
   SegmentationOptions so;
   so.epsilon = tracker->epsilon();
   for (const TriangleMesh& m : frames) {
-    const double c0 = ThreadCpuMs();
+    const double c0 = ThreadCpuMs(), p0 = ProcessCpuMs();
     Stopwatch w;
     auto r = SegmentConvex(m, so);
     if (r.ok()) matcher.Match(m.positions, r->primary);
     base_wall.push_back(w.ElapsedMs());
     base_cpu.push_back(ThreadCpuMs() - c0);
+    base_pcpu.push_back(ProcessCpuMs() - p0);
   }
+  // The ratio compares the work: process CPU (all threads; the cover and
+  // Embree's BVH builds run on oneTBB workers) of both.
   const double ours = Median(cpu), base = Median(base_cpu);
   std::printf(
-      "%-34s %6zu vertices  live segments %4.0f  online update: wall %7.2f ms  thread-CPU %7.2f ms "
+      "%-34s %6zu vertices  live segments %4.0f  online update: wall %7.2f ms  thread-CPU %7.2f ms  process-CPU %7.2f ms "
       "(features %.2f, icp %.2f, cover %.2f wall)  over %zu frames (%zu re-segmented, not counted)\n"
-      "%-34s %6s           per-frame baseline:        wall %7.2f ms  thread-CPU %7.2f ms  ratio %.1fx (CPU)\n",
-      name.c_str(), frames.empty() ? 0 : vertices / frames.size(), Median(segs), Median(wall), ours, Median(features),
-      Median(icp), Median(cover), wall.size(), resegmented, "", "", Median(base_wall), base, ours > 0 ? base / ours : 0.0);
+      "%-34s %6s           per-frame baseline:        wall %7.2f ms  thread-CPU %7.2f ms  process-CPU %7.2f ms  "
+      "ratio %.1fx (process CPU)\n",
+      name.c_str(), frames.empty() ? 0 : vertices / frames.size(), Median(segs), Median(wall), ours, Median(pcpu), Median(features),
+      Median(icp), Median(cover), wall.size(), resegmented, "", "", Median(base_wall), base, Median(base_pcpu), Median(pcpu) > 0 ? Median(base_pcpu) / Median(pcpu) : 0.0);
 }
 
 }  // namespace
