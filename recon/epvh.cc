@@ -48,7 +48,7 @@ std::string EpvhSummary::ToString() const {
       {"unbounded_rays", unbounded_rays},           {"unbounded_walks", unbounded_walks},
       {"walk_conflicts", walk_conflicts},           {"open_loops", open_loops},
       {"forced_ears", forced_ears},                 {"dropped_components", dropped_components},
-      {"invalid_holes", invalid_holes}};
+      {"invalid_holes", invalid_holes},             {"unseen_components", unseen_components}};
   for (const auto& [name, count] : kinds) {
     if (count) os << " " << name << "=" << count;
   }
@@ -1255,6 +1255,14 @@ EpvhResult Hull::Run() {
     w.Reset();
     Faces();
     DropPhantoms();
+    if (opt_.free_outside_image) {
+      // Cones that free what a camera does not see leave unobserved space in
+      // the hull (recon/view_cone.h): components no camera sees are not objects.
+      std::vector<Camera> cameras;
+      cameras.reserve(views_.size());
+      for (const EpvhView& v : views_) cameras.push_back(v.camera);
+      s_.unseen_components = DropUnseenComponents(cameras, mesh_);
+    }
     s_.ms_faces = w.ElapsedMs();
   }
   s_.collinear_tests = collinear_.load();

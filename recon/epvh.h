@@ -101,6 +101,7 @@ struct EpvhSummary {
   size_t open_loops = 0;           // face cycles that could not be closed (faces dropped)
   size_t forced_ears = 0;          // triangulation steps on degenerate faces
   size_t dropped_components = 0;   // phantom components removed (min_component_volume_ratio)
+  size_t unseen_components = 0;    // components no camera sees, removed (free_outside_image only)
   size_t invalid_holes = 0;        // holes not inside their outer ring (invalid silhouettes): ignored
   bool closed = false;
   bool manifold = false;
