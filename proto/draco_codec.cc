@@ -21,6 +21,10 @@ Status DracoOptions::Validate() const {
 Result<std::string> EncodeDraco(const TriangleMesh& mesh, const DracoOptions& options) {
   HC_RETURN_IF_ERROR(options.Validate());
   const size_t nv = mesh.positions.size();
+  // Draco 1.5's position quantizer reads the first position unconditionally
+  // (a segfault on a mesh without vertices, e.g. the empty stage): refused
+  // here, so every caller gets an error instead; callers send such meshes RAW.
+  if (nv == 0 || mesh.faces.empty()) return InvalidArgumentError("Draco cannot encode an empty mesh (send it RAW)");
   if (nv > static_cast<size_t>(std::numeric_limits<int32_t>::max())) {
     return InvalidArgumentError("too many vertices for Draco");
   }

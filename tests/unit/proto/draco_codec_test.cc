@@ -113,6 +113,10 @@ TEST(DracoCodec, MeshFrameRoundTripAndErrors) {
   broken.faces[0][1] = VertexId(99);
   EXPECT_THAT(EncodeDraco(broken).status().message(), HasSubstr("vertex 99"));
   EXPECT_FALSE(EncodeDraco(cube, DracoOptions{0}).ok());
+  // Draco itself crashes on a mesh without vertices: refused before it.
+  EXPECT_THAT(EncodeDraco(TriangleMesh{}).status().message(), HasSubstr("empty mesh"));
+  v1::MeshFrame empty;
+  EXPECT_FALSE(CompressMeshFrame(&empty).ok());
   EXPECT_EQ(DecodeDraco("").status().code(), StatusCode::kDataLoss);
   EXPECT_EQ(DecodeDraco("DRACO\x02\x02garbage").status().code(), StatusCode::kDataLoss);
 }
