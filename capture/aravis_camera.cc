@@ -286,6 +286,14 @@ Result<CameraFrame> AravisCamera::Grab(const Deadline& deadline) {
   CameraFrame f;
   f.host_wall_ns = WallNanos();
   f.host_monotonic_ns = MonotonicNanos();
+  // When the frame reached the host: Aravis' receive thread stamps the leader
+  // (host wall clock). A frame may wait in the output queue long after that
+  // while this camera's pipeline is busy; the frame-id checks want the former.
+  const int64_t received_wall = static_cast<int64_t>(arv_buffer_get_system_timestamp(b));
+  if (received_wall > 0 && received_wall <= f.host_wall_ns) {
+    f.host_monotonic_ns -= f.host_wall_ns - received_wall;
+    f.host_wall_ns = received_wall;
+  }
   f.device_frame_id = arv_buffer_get_frame_id(b);
   f.camera_timestamp_ns = static_cast<int64_t>(arv_buffer_get_timestamp(b));
   f.exposure_us = settings_.exposure_us;

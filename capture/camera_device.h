@@ -56,8 +56,8 @@ struct CameraFrame {
   std::vector<uint8_t> data;
   uint64_t device_frame_id = 0;      // GVSP block id / V4L2 sequence
   int64_t camera_timestamp_ns = 0;   // the camera's clock (PTP when enabled)
-  int64_t host_wall_ns = 0;          // host clock when the frame was complete
-  int64_t host_monotonic_ns = 0;
+  int64_t host_wall_ns = 0;          // host clock when the frame reached the host (Aravis: its leader)
+  int64_t host_monotonic_ns = 0;     // the same instant on the monotonic clock
   double exposure_us = 0;            // as configured (or from chunk data)
   double gain_db = 0;
   bool complete = true;              // false: missing packets, truncated

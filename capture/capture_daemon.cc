@@ -148,44 +148,54 @@ Result<std::unique_ptr<CameraDevice>> MakeCamera(const CameraConfig& camera) {
 namespace {
 
 // The room's trigger clock: tick n at start + n·period. Every camera's trigger
-// thread waits on it, so all cameras get trigger n at the same instant.
+// thread sleeps until the next tick's instant itself (one wake-up, no hop
+// through a clock thread: on a loaded host each wake-up can cost a time
+// slice), so all cameras get trigger n at the same instant.
 class TickClock {
  public:
-  void Run(double rate_hz, FrameIdOrigin origin, const std::atomic<bool>* stop) {
+  // Starts the ticks (tick `first` now, or at the next wall-clock slot) and
+  // returns at once; the trigger threads do the waiting.
+  void Start(double rate_hz, FrameIdOrigin origin) {
     const int64_t period = static_cast<int64_t>(1e9 / rate_hz);
     // kWall: tick n is wall time n·period (shared by every host under NTP/PTP).
     const int64_t wall0 = WallNanos(), mono0 = MonotonicNanos();
     const int64_t first = origin == FrameIdOrigin::kWall ? wall0 / period + 1 : 0;
     const int64_t start_mono = origin == FrameIdOrigin::kWall ? mono0 + (first * period - wall0) : mono0;
-    for (int64_t n = first; !stop->load(); ++n) {
-      const int64_t at = start_mono + (n - first) * period;
-      std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait_for(lock, std::chrono::nanoseconds(std::max<int64_t>(0, at - MonotonicNanos())),
-                   [&] { return stop->load() || MonotonicNanos() >= at; });
-      if (stop->load()) break;
-      tick_ = n;
-      has_tick_ = true;
-      cv_.notify_all();
-    }
     std::lock_guard<std::mutex> lock(mu_);
+    period_ = period;
+    first_ = first;
+    start_mono_ = start_mono;
+    started_ = true;
     cv_.notify_all();
   }
-  // The newest tick after `last` (skipping ticks missed), or -1 when stopping.
+  // The next tick after `last` once its instant has come — the newest one due
+  // when this thread is late (ticks in between are skipped: the caller counts
+  // them) — or -1 when stopping.
   int64_t WaitAfter(int64_t last, const std::atomic<bool>* stop) {
     std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait(lock, [&] { return stop->load() || (has_tick_ && tick_ > last); });
-    return stop->load() ? -1 : tick_;
+    cv_.wait(lock, [&] { return stop->load() || started_; });
+    if (stop->load()) return -1;
+    const int64_t next = std::max(last + 1, first_);
+    const auto at = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_mono_ + (next - first_) * period_));
+    if (cv_.wait_until(lock, at, [&] { return stop->load(); })) return -1;
+    const int64_t due = first_ + (MonotonicNanos() - start_mono_) / period_;
+    return std::max(next, due);
   }
   void Wake() {
     std::lock_guard<std::mutex> lock(mu_);
     cv_.notify_all();
   }
+  // The room instant of tick n (monotonic), once ticking.
+  int64_t InstantOf(int64_t n) {
+    std::lock_guard<std::mutex> lock(mu_);
+    return start_mono_ + (n - first_) * period_;
+  }
 
  private:
   std::mutex mu_;
   std::condition_variable cv_;
-  int64_t tick_ = -1;
-  bool has_tick_ = false;
+  bool started_ = false;
+  int64_t period_ = 0, first_ = 0, start_mono_ = 0;
 };
 
 struct CameraState {
@@ -286,22 +296,53 @@ struct CaptureDaemon::Impl {
     while (!stop.load()) {
       const int64_t n = clock.WaitAfter(last, &stop);
       if (n < 0) break;
+      if (last >= 0 && n > last + 1 && c.acquiring.load()) {
+        // Ticks this thread slept through (its previous write hung, or the
+        // host did not run it): not sent, their views missing.
+        std::lock_guard<std::mutex> lock(c.mu);
+        c.health.late_triggers += static_cast<uint64_t>(n - last - 1);
+        c.dropped_since_publish += static_cast<uint64_t>(n - last - 1);
+      }
       last = n;
       if (!c.acquiring.load()) continue;
       const int64_t t = MonotonicNanos();
+      const int64_t instant = clock.InstantOf(n);
+      if (t - instant > static_cast<int64_t>(c.ledger.options().exposure_tolerance * c.ledger.options().period_ns)) {
+        // This thread woke too late (a loaded host): a trigger sent now would
+        // expose nearer another instant than the other cameras' trigger n, and
+        // its frame would not be given id n anyway. Not sent; its view is
+        // missing (the assembler hears it via dropped_before).
+        std::lock_guard<std::mutex> lock(c.mu);
+        ++c.health.late_triggers;
+        ++c.dropped_since_publish;
+        continue;
+      }
       // Recorded before the trigger goes out: the frame may come back before
       // Trigger() returns. Taken back if the GVCP write failed (the camera
       // never saw it).
       {
         std::lock_guard<std::mutex> lock(c.mu);
-        c.ledger.Sent(static_cast<uint64_t>(n), t);
+        if (c.ledger.WantsLockstep() && c.ledger.pending() > 0) {
+          // Not anchored yet: one trigger in flight until it is answered (or
+          // expires), so the anchor is unambiguous (capture/sync.h).
+          ++c.health.lockstep_skips;
+          ++c.dropped_since_publish;
+          continue;
+        }
+        c.ledger.Sent(static_cast<uint64_t>(n), t, instant);
         // Overdue from the attempt: a camera that is away makes the write itself
         // hang in GVCP retries and fail, and must still be reported within 1 s.
         if (c.overdue_since == 0) c.overdue_since = t;
       }
       Status s = c.device->Trigger();
+      const int64_t acked = MonotonicNanos();
+      if (log->should_log(spdlog::level::trace)) {
+        log->trace("{}: trigger {} woke {:.2f} ms after its instant, write took {:.2f} ms", c.config.id, n,
+                   (t - instant) / 1e6, (acked - t) / 1e6);
+      }
       std::lock_guard<std::mutex> lock(c.mu);
       if (s.ok()) {
+        c.ledger.Acked(static_cast<uint64_t>(n), acked);
         ++c.health.triggers;
       } else {
         c.ledger.Unsend(static_cast<uint64_t>(n));
@@ -349,6 +390,12 @@ struct CaptureDaemon::Impl {
       }
       auto grabbed = c.device->Grab(Deadline(std::chrono::milliseconds(options.grab_timeout_ms)));
       const int64_t now = MonotonicNanos();
+      if (!grabbed.ok() && options.trigger == TriggerMode::kSoftware) {
+        // Triggers unanswered past the late limit are lost (and a camera in
+        // lockstep gets its next trigger).
+        std::lock_guard<std::mutex> lock(c.mu);
+        c.dropped_since_publish += c.ledger.ExpireOlderThan(now, c.ledger.options().late_ns);
+      }
       if (!grabbed.ok()) {
         int64_t overdue = 0;
         {
@@ -380,9 +427,28 @@ struct CaptureDaemon::Impl {
           c.health.up = true;
           log->info("{}: up", c.config.id);
         }
-        const uint64_t before = c.ledger.counters().lost + c.ledger.counters().mismatched;
+        const auto& k0 = options.trigger == TriggerMode::kSoftware ? c.ledger.counters() : c.slotter->counters();
+        const uint64_t before = k0.lost + k0.mismatched + k0.late;
         if (options.trigger == TriggerMode::kSoftware) {
-          id = c.ledger.Arrived(frame.device_frame_id, now);
+          // The arrival is when the frame reached the host (the receiver's
+          // stamp), not when this thread got round to it: a backlog here says
+          // nothing about which trigger the camera answered.
+          FrameArrival a;
+          a.block_id = frame.device_frame_id;
+          a.arrival_ns = frame.host_monotonic_ns != 0 ? std::min(frame.host_monotonic_ns, now) : now;
+          if (frame.camera_timestamp_ns != 0) a.camera_ns = frame.camera_timestamp_ns;
+          id = c.ledger.Arrived(a);
+          if (!id.has_value() && log->should_log(spdlog::level::debug)) {
+            // Room time: ms since tick 0 (the camera clock read as host wall time).
+            const int64_t t0 = clock.InstantOf(0), wall_minus_mono = WallNanos() - MonotonicNanos();
+            log->debug("{}: no id for block {} ({}): arrived at {:.1f} ms, exposed at {:.1f} ms of the room "
+                       "(pending {}, exposure offset {:.3f} ms, latency floor {:.3f} ms)",
+                       c.config.id, a.block_id, c.ledger.last_reason(), (a.arrival_ns - t0) / 1e6,
+                       (a.camera_ns.value_or(0) - wall_minus_mono - t0) / 1e6, c.ledger.pending(),
+                       (c.ledger.exposure_offset_ns().value_or(0) - wall_minus_mono) / 1e6,
+                       c.ledger.arrival_latency_ns().value_or(-1) / 1e6);
+          }
+          (void)c.ledger.ExpireOlderThan(now, c.ledger.options().late_ns);  // counted in `lost` below
         } else {
           // Camera timestamps are only a shared clock under PTP; otherwise the
           // host's arrival time (NTP) is, minus nothing: transfer latency is
@@ -393,7 +459,7 @@ struct CaptureDaemon::Impl {
         // GVCP retries, so no new attempt restarts the timer): overdue from now.
         c.overdue_since = options.trigger != TriggerMode::kSoftware || c.ledger.pending() > 0 ? now : 0;
         const auto& k = options.trigger == TriggerMode::kSoftware ? c.ledger.counters() : c.slotter->counters();
-        c.dropped_since_publish += (k.lost + k.mismatched) - before;
+        c.dropped_since_publish += (k.lost + k.mismatched + k.late) - before;
         c.health.last_frame_wall_ns = frame.host_wall_ns;
       }
       if (!id.has_value()) continue;
@@ -530,7 +596,7 @@ struct CaptureDaemon::Impl {
     h.lost = k.lost;
     h.mismatched = k.mismatched + k.duplicates;
     h.late = k.late;
-    h.drops = h.lost + h.mismatched + h.late + h.failures;
+    h.drops = h.lost + h.mismatched + h.late + h.failures + h.late_triggers;
     h.background_age_s = c.model.empty() ? -1.0 : (WallNanos() - c.model_wall_ns) * 1e-9;
     return h;
   }
@@ -641,6 +707,11 @@ Result<std::unique_ptr<CaptureDaemon>> CaptureDaemon::Create(const StudioConfig&
     slot.period_ns = 1e9 / options.frame_rate;
     slot.tolerance = options.slot_tolerance;
     c->slotter = std::make_unique<TimestampSlotter>(slot);
+    LedgerOptions lo;
+    lo.period_ns = 1e9 / options.frame_rate;
+    lo.late_ns = static_cast<int64_t>(options.late_ms) * 1000000;
+    HC_RETURN_IF_ERROR(lo.Validate());
+    c->ledger = TriggerLedger(lo);
     const std::string path = options.background_dir + "/" + cc.id + ".hcbg";
     if (std::filesystem::exists(path)) {
       auto model = BackgroundModel::Load(path);
@@ -686,7 +757,7 @@ Status CaptureDaemon::Start() {
         if (all) break;
         d.SleepFor(10);
       }
-      d.clock.Run(d.options.frame_rate, d.options.frame_id_origin, &d.stop);
+      d.clock.Start(d.options.frame_rate, d.options.frame_id_origin);
     });
   }
   bool usb = false;

@@ -53,7 +53,8 @@ struct CaptureOptions {
   int reopen_backoff_max_ms = 4000;
   int health_period_ms = 250;
   int grab_timeout_ms = 100;
-  int late_ms = 1000;                   // a frame arriving later than this after its trigger is dropped
+  int late_ms = 1000;                   // a frame arriving later than this after its trigger is dropped,
+                                        // and a trigger unanswered this long is lost
   // Software trigger: the first trigger waits (up to this long) until every
   // camera is acquiring, so all cameras answer the same first trigger and their
   // frame counts agree from the start; a camera that opens later joins at the
@@ -76,6 +77,8 @@ struct CameraHealthSnapshot {
   uint64_t errors = 0;          // open / configure / processing errors
   uint64_t reopens = 0;
   uint64_t triggers = 0;
+  uint64_t late_triggers = 0;   // software triggers not sent: this thread was too late for their tick
+  uint64_t lockstep_skips = 0;  // ticks not sent while the frame ids were being anchored (one in flight)
   double background_age_s = -1; // < 0: no model
   std::string last_error;
   int64_t last_frame_wall_ns = 0;

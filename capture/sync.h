@@ -3,21 +3,61 @@
 // assembler can group them; a view whose id is uncertain is dropped and counted,
 // never published under a wrong id.
 //
-// Software trigger. The daemon fires trigger n (the room's trigger count) on
-// every camera; a camera answers each trigger it accepts with one frame, and its
-// GVSP block id advances by one per frame it produced, including frames lost on
-// the wire (the simulator's drop fault: the record keeps their ids, the receiver
-// never sees them). So a camera's k-th frame answers the k-th trigger that
-// reached it, and the gap between consecutive block ids says how many frames
-// were lost in between. TriggerLedger keeps, per camera, the room ids of the
-// triggers that were sent successfully (a trigger whose GVCP write failed never
-// reached the camera and is not kept); a frame whose block id advanced by d
-// consumes d ledger entries — the first d − 1 are lost views (counted), the last
-// is its id. The simulator's trigger record counts the same way (trigger index =
-// frames the camera produced), which the capture_sim integration test checks.
-// A frame without a pending trigger (a stray frame of an earlier session, a block
-// id that went backwards) is a mismatch: dropped, counted, and the ledger is
-// re-anchored on the next frame.
+// Software trigger. The daemon fires trigger n (the room's trigger count, at the
+// room instant t_n) on every camera. Two kinds of evidence say which trigger a
+// frame answered, and a frame gets an id only when both agree:
+//  - Counting. The GVSP block id advances by one per frame the camera produced,
+//    including frames lost on the wire, so a frame whose block id advanced by d
+//    answers the d-th trigger sent after the previous frame's — *if* the camera
+//    answered every trigger. A real GigE camera ignores a trigger that arrives
+//    while it is still busy, and Aravis' fake camera folds two triggers that
+//    arrive within one of its trigger polls into one frame; after that the
+//    count alone is shifted for good (the capture_sim failure of 2026-12-15:
+//    260 views one id too high after a starved camera came back).
+//  - Time. A frame cannot answer a trigger sent after it arrived, nor one sent
+//    far longer ago than the camera's usual trigger→arrival latency; and its
+//    GVSP timestamp (the camera's clock at exposure) minus the time the
+//    trigger's write started is the same for every frame of a camera (clock
+//    offset + the camera's trigger latency), up to that latency's jitter.
+//    Aravis' fake camera has no GevTimestampControlLatch / TimestampLatch to
+//    map its clock onto the host's, and a camera without PTP has its own
+//    clock, so the offset (camera clock − host clock) is learnt, as an
+//    interval: a matched frame's trigger reached the camera after its write
+//    started and before the write ended (its ack, the next write's start, the
+//    frame's arrival), so offset ∈ [ts − end, ts − start]; the intersection
+//    over the recent frames is the offset (NTP's reasoning, the write as the
+//    round trip). ts minus that interval is when the camera got the trigger,
+//    on the host clock, and one camera's writes follow each other, so it
+//    overlaps one write at most (pending, or recently retired: then the frame
+//    is stale), however late the writing thread ran. A write that reached the
+//    camera more than exposure_tolerance periods after the trigger's instant
+//    (the writing thread lost the CPU on a loaded host) exposed nearer another
+//    instant than the other cameras' views of that id: dropped as late.
+// When the count and the time disagree (a stale frame of an earlier session, a
+// trigger write that failed on the host but reached the camera, a folded or
+// missed trigger) the frame is dropped (mismatched) and the ledger re-anchors
+// on it by time alone: the next frame must then agree with that anchor before
+// it is published. One disagreement is not one: a time that names a *later*
+// trigger than the count is what a camera that missed triggers gives (the
+// count only says "at least the d-th") — but also what a camera whose
+// timestamps lag its triggers by a varying amount gives (Aravis' fake camera
+// stamps at its trigger poll; a camera that queues a trigger while busy
+// exposes late). So that frame is published only for a camera whose offset
+// has been one narrow interval (≤ 2 ms) over a full window of frames; a
+// starved camera that ignores every other trigger then still delivers what it
+// exposes.
+// A session's first anchor needs the frame's arrival to be unambiguous: the
+// one trigger in flight, or, once the camera's least trigger→arrival latency
+// is known, one trigger whose latency lies less than a period (minus the
+// tolerance) above it. Since the latency may exceed a period, until the ledger
+// has its anchor and three offset samples the daemon keeps one trigger in
+// flight (WantsLockstep). Neither the anchoring frame nor the second
+// (offset-learning) frame is published. Without camera timestamps (arrival
+// times only) ids stay right only while the trigger→arrival latency varies by
+// less than about half a period.
+// Lost views: triggers passed over by an assigned frame (block id gaps, a
+// missed trigger), triggers whose frame never came within the late limit, and
+// the ones pending when the camera is reopened.
 //
 // Hardware trigger (Line0) and free run. No per-trigger bookkeeping is possible
 // on the host (the pulse count lives in the sync generator), so the id is the
@@ -30,6 +70,7 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <utility>
 
 #include "core/status.h"
 
@@ -49,40 +90,135 @@ struct SyncCounters {
 };
 
 // Per camera, software trigger.
+struct LedgerOptions {
+  double period_ns = 4e7;           // trigger period (1 / room rate)
+  // Fraction of a period. A view whose trigger reached the camera more than
+  // this after the trigger's instant (a loaded host: the writing thread lost
+  // the CPU) is dropped as late: it shows another moment than the other
+  // cameras' views of that id, nearer the next instant past half a period.
+  // 0.35 (14 ms at 25 Hz) leaves room for the learnt clock offset's error.
+  // The daemon does not start a write later than this after its tick.
+  double exposure_tolerance = 0.35;
+  // A frame arriving later than this after its trigger is dropped (late): its
+  // trigger is retired (the id is known, the view too old to be useful).
+  int64_t late_ns = 1'000'000'000;
+  size_t capacity = 256;            // pending triggers kept (oldest counted lost)
+  size_t window = 32;               // frames the learnt minima are taken over
+  Status Validate() const;
+};
+
+// What the host knows of one received frame.
+struct FrameArrival {
+  uint64_t block_id = 0;                 // GVSP block id
+  int64_t arrival_ns = 0;                // host monotonic clock when it arrived
+  std::optional<int64_t> camera_ns;      // GVSP timestamp (camera clock), when the camera gives one
+};
+
 class TriggerLedger {
  public:
-  // Bounded: a camera that never answers does not grow it without end; the
-  // oldest trigger is then counted lost.
-  explicit TriggerLedger(size_t capacity = 256) : capacity_(capacity) {}
+  explicit TriggerLedger(LedgerOptions options = {}) : options_(options) {}
 
-  // A trigger with room id `frame_id` reached the camera at `sent_ns` (monotonic).
-  void Sent(uint64_t frame_id, int64_t sent_ns);
-  // The trigger `frame_id` did not go out after all (its GVCP write failed):
-  // forgotten if it is still pending.
+  // Trigger `frame_id` of the room (its nominal instant `instant_ns`) went to the
+  // camera; the write started at `sent_ns` (host monotonic). Record it before
+  // the write: the frame may arrive before the write returns.
+  void Sent(uint64_t frame_id, int64_t sent_ns, std::optional<int64_t> instant_ns = std::nullopt);
+  // The camera acknowledged the write of `frame_id` at `ack_ns`: it got the
+  // trigger between sent_ns and then. One camera's writes follow each other,
+  // so these intervals never overlap: a frame whose timestamp (on the host
+  // clock) falls in one names its trigger exactly, however late the writing
+  // thread was scheduled.
+  void Acked(uint64_t frame_id, int64_t ack_ns);
+  // The trigger `frame_id` did not go out after all (its GVCP write failed).
+  // The camera may have got it nevertheless (the ack was lost), so the count
+  // is no longer certain: the ledger re-anchors by time, and a frame that
+  // fits this trigger is dropped.
   void Unsend(uint64_t frame_id);
-  // A frame with GVSP block id `block_id` arrived at `arrival_ns`: its room id, or
-  // nullopt when it has none (counted as mismatched). Triggers older than
-  // `late_ns` before arrival whose frames never came are counted lost.
-  std::optional<uint64_t> Arrived(uint64_t block_id, int64_t arrival_ns);
-  // Forgets the block id sequence (camera reopened: block ids restart) and the
-  // pending triggers (they went to the old session).
+  // A frame arrived: its room id, or nullopt when it has none (counted as
+  // mismatched, or late).
+  std::optional<uint64_t> Arrived(const FrameArrival& frame);
+  std::optional<uint64_t> Arrived(uint64_t block_id, int64_t arrival_ns,
+                                  std::optional<int64_t> camera_ns = std::nullopt) {
+    return Arrived(FrameArrival{block_id, arrival_ns, camera_ns});
+  }
+  // Camera reopened: block ids may restart and its clock may have been reset;
+  // the pending triggers went to the old session (counted lost). The learnt
+  // trigger→arrival latency stays (it belongs to the link and the camera model).
   void Reset();
   // Triggers sent more than `age_ns` before `now_ns` are lost: their frames are
   // not coming (the device's frame retention is shorter). Returns how many.
   uint64_t ExpireOlderThan(int64_t now_ns, int64_t age_ns);
 
+  // True while an id could only come from an ambiguous arrival: no count
+  // anchor, or (for a camera that gives timestamps) no learnt clock offset yet.
+  // The daemon then fires the next trigger only once the previous one is
+  // answered or expired, so exactly one trigger is in flight and the anchor
+  // cannot name the wrong one, whatever the camera's latency.
+  bool WantsLockstep() const {
+    return !last_block_.has_value() || (timestamps_seen_ && offset_samples_.size() < kLockstepFrames);
+  }
   size_t pending() const { return pending_.size(); }
+  // Why the last Arrived gave no id ("" when it gave one), for logs.
+  const char* last_reason() const { return last_reason_; }
   const SyncCounters& counters() const { return counters_; }
+  const LedgerOptions& options() const { return options_; }
+  // Learnt per camera (nullopt until a frame was matched): the least
+  // timestamp − write start (robust: samples far below the median, from a
+  // frame matched to the wrong trigger, are left out) and the least
+  // arrival − write start over the recent frames.
+  std::optional<int64_t> exposure_offset_ns() const;
+  std::optional<int64_t> arrival_latency_ns() const;
 
  private:
   struct Pending {
     uint64_t frame_id;
+    uint64_t seq;        // how many triggers went to this session's camera before it
     int64_t sent_ns;
+    int64_t instant_ns;
+    // Its write failed on the host (Unsend): the camera may have got it all the
+    // same (a lost ack). A frame that fits it is dropped, never given another
+    // trigger's id; it blocks an anchor by arrival until it expires.
+    bool unsent = false;
+    int64_t ack_ns = 0;  // 0: not acknowledged (yet)
   };
-  size_t capacity_;
+  // Index into pending_ of the trigger that the time evidence names, or -1.
+  int TimeAnchor(const FrameArrival& f) const;
+  bool TimeAgrees(size_t i, const FrameArrival& f) const;  // pending_[i] as this frame's trigger
+  // The pending trigger whose write overlaps when the camera got this frame's
+  // trigger (by its timestamp and the offset interval), if exactly one write
+  // does; *stale when that write is a retired trigger's.
+  int ByTimestamp(const FrameArrival& f, bool* stale) const;
+  int64_t WriteEnd(size_t i, int64_t arrival_ns) const;
+  bool OffsetEstablished() const;
+  bool OffsetTrusted() const;
+  // pending_[i] is this frame's trigger: publish it (or drop it as late).
+  std::optional<uint64_t> Match(size_t i, const FrameArrival& f);
+  std::optional<std::pair<int64_t, int64_t>> OffsetInterval() const;
+  // Retires the pending triggers before index `i` (lost) and `i` itself.
+  void RetireThrough(size_t i);
+  void Learn(const Pending& p, const FrameArrival& f, int64_t end_ns);
+  void Mismatch();
+
+  LedgerOptions options_;
   std::deque<Pending> pending_;
+  uint64_t next_seq_ = 0;
+  // Count chain: the block id and trigger sequence number of the last frame
+  // matched to a trigger (anchored or published).
   std::optional<uint64_t> last_block_;
-  uint64_t last_id_ = 0;
+  uint64_t last_seq_ = 0;
+  // Camera clock offset bounds per matched frame: [timestamp − write end,
+  // timestamp − write start] (this session's camera clock).
+  std::deque<std::pair<int64_t, int64_t>> offset_samples_;
+  struct Window {
+    int64_t sent, end;  // a retired trigger's write
+  };
+  std::deque<Window> retired_;
+  static constexpr size_t kRetiredKept = 4;
+  std::deque<int64_t> latency_samples_;   // arrival − sent
+  int unanchored_ = 0;                    // frames in a row that no trigger fitted
+  bool timestamps_seen_ = false;
+  const char* last_reason_ = "";
+  static constexpr int kRelearnAfter = 8;
+  static constexpr size_t kLockstepFrames = 3;  // offset samples before triggers go at full rate
   SyncCounters counters_;
 };
 

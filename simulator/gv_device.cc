@@ -14,6 +14,7 @@
 
 #include <arv.h>
 
+#include "core/clock.h"
 #include "core/log.h"
 
 namespace hullcast::sim {
@@ -47,6 +48,8 @@ constexpr size_t kMaxDatagram = 65536;
 // Longest sleep without an event: nothing needs it (stop and outside register
 // writes come through the wake fd), it only bounds the damage of a missed wake.
 constexpr int64_t kIdleWakeUs = 100'000;
+// Software triggers that may wait behind the frame being sent (GvDevice::Answer).
+constexpr size_t kMaxWaitingTriggers = 1;
 
 void Put16(uint8_t* p, uint16_t v) {
   v = htons(v);
@@ -70,10 +73,12 @@ uint32_t Get32(const uint8_t* p) {
 Result<int> UdpSocket(in_addr address, uint16_t port, bool shared, bool blocking) {
   const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | (blocking ? 0 : SOCK_NONBLOCK), 0);
   if (fd < 0) return IoError(std::string("socket: ") + std::strerror(errno));
-  if (shared) {
-    const int one = 1;
-    setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
-  }
+  const int one = 1;
+  if (shared) setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+  // Kernel receive stamps (CLOCK_REALTIME): a TriggerSoftware command is
+  // dated when it reached the device, not when this thread (busy filling the
+  // previous frame) got to it.
+  setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one));
   sockaddr_in sa{};
   sa.sin_family = AF_INET;
   sa.sin_port = htons(port);
@@ -117,6 +122,7 @@ Result<std::unique_ptr<GvDevice>> GvDevice::Start(const std::string& address, co
   g_object_unref(inet);
   GvDevice* raw = d.get();
   d->thread_ = std::thread([raw] { raw->Loop(); });
+  d->stream_thread_ = std::thread([raw] { raw->StreamLoop(); });
   return d;
 }
 
@@ -124,6 +130,7 @@ GvDevice::~GvDevice() {
   stop_ = true;
   Wake();
   if (thread_.joinable()) thread_.join();
+  if (stream_thread_.joinable()) stream_thread_.join();
   if (buffer_ != nullptr) g_object_unref(buffer_);
   for (int fd : {gvcp_fd_, discovery_fd_, gvsp_fd_, wake_fd_}) {
     if (fd >= 0) close(fd);
@@ -132,9 +139,11 @@ GvDevice::~GvDevice() {
 }
 
 void GvDevice::Wake() {
-  if (wake_fd_ < 0) return;
-  const uint64_t one = 1;
-  (void)!write(wake_fd_, &one, sizeof(one));
+  if (wake_fd_ >= 0) {
+    const uint64_t one = 1;
+    (void)!write(wake_fd_, &one, sizeof(one));
+  }
+  Kick();
 }
 
 GvDeviceCounters GvDevice::counters() const {
@@ -144,10 +153,7 @@ GvDeviceCounters GvDevice::counters() const {
 
 void GvDevice::Loop() {
   while (!stop_.load()) {
-    int64_t wait_us = kIdleWakeUs;
-    if (streaming_ && next_free_run_us_ > 0) {
-      wait_us = std::clamp<int64_t>(next_free_run_us_ - g_get_real_time(), 0, kIdleWakeUs);
-    }
+    const int64_t wait_us = kIdleWakeUs;
     pollfd fds[3];
     nfds_t n = 0;
     fds[n++] = {wake_fd_, POLLIN, 0};
@@ -169,6 +175,34 @@ void GvDevice::Loop() {
       if (fds[1].revents & POLLIN) HandleGvcp(gvcp_fd_);
       if (n > 2 && (fds[2].revents & POLLIN)) HandleGvcp(discovery_fd_);
     }
+    Kick();  // registers may have changed: the stream thread looks
+  }
+}
+
+void GvDevice::Kick() {
+  {
+    std::lock_guard<std::mutex> lock(stream_mu_);
+    kicked_ = true;
+  }
+  stream_cv_.notify_one();
+}
+
+// Frames leave from their own thread: filling one (the fill callback may wait
+// for a render) must not hold back the GVCP acks — a receiver's trigger write
+// blocks until its ack, and would miss its next trigger.
+void GvDevice::StreamLoop() {
+  while (!stop_.load()) {
+    {
+      std::unique_lock<std::mutex> lock(stream_mu_);
+      const auto wake = [&] { return stop_.load() || kicked_ || !queued_trigger_ns_.empty(); };
+      if (next_free_run_us_ > 0) {
+        const int64_t wait_us = std::clamp<int64_t>(next_free_run_us_ - g_get_real_time(), 0, kIdleWakeUs);
+        stream_cv_.wait_for(lock, std::chrono::microseconds(wait_us), wake);
+      } else {
+        stream_cv_.wait_for(lock, std::chrono::microseconds(kIdleWakeUs), wake);
+      }
+      kicked_ = false;
+    }
     if (!stop_.load()) UpdateStream();
   }
 }
@@ -177,9 +211,26 @@ void GvDevice::HandleGvcp(int fd) {
   std::vector<uint8_t> in(kMaxDatagram);
   for (;;) {
     sockaddr_in from{};
-    socklen_t from_len = sizeof(from);
-    const ssize_t got = recvfrom(fd, in.data(), in.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+    iovec iov{in.data(), in.size()};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+    msghdr msg{};
+    msg.msg_name = &from;
+    msg.msg_namelen = sizeof(from);
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof(control);
+    const ssize_t got = recvmsg(fd, &msg, 0);
     if (got < 0) return;  // EAGAIN: drained
+    const socklen_t from_len = msg.msg_namelen;
+    received_ns_ = 0;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+        received_ns_ = static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+      }
+    }
     if (static_cast<size_t>(got) < kGvcpHeader || in[0] != kGvcpKey) continue;
     {
       std::lock_guard<std::mutex> lock(counters_mu_);
@@ -242,16 +293,26 @@ void GvDevice::Answer(int fd, const uint8_t* packet, size_t size, const void* fr
       for (size_t i = 0; i < count; ++i) {
         const uint32_t address = Get32(data + 8 * i), value = Get32(data + 8 * i + 4);
         arv_fake_camera_write_register(fake_, address, value);
-        // Every TriggerSoftware command is one exposure, also when several
-        // arrive while the device is still busy with a frame (the register
-        // alone would fold them into one, and the receiver's k-th frame would
-        // no longer answer its k-th trigger). Aravis' retries of one command
-        // carry the same request id and count once.
+        // Each TriggerSoftware command is one exposure, also when it arrives
+        // while the previous frame is still being sent — but while another
+        // one already waits behind that frame the sensor is busy and, as a
+        // real camera's overtrigger, the command is ignored (no frame, no
+        // block id): a host whose frames fall behind gets fewer, never
+        // ever-later ones. Aravis' retries of one command carry the same
+        // request id and count once.
         if (address == ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE && value != 0 &&
             !(has_last_trigger_id_ && id == last_trigger_id_)) {
-          ++queued_triggers_;
           has_last_trigger_id_ = true;
           last_trigger_id_ = id;
+          std::lock_guard<std::mutex> lock(stream_mu_);
+          if (queued_trigger_ns_.size() >= kMaxWaitingTriggers) {
+            std::lock_guard<std::mutex> counters_lock(counters_mu_);
+            ++counters_.triggers_ignored;
+          } else {
+            // The exposure starts now (a triggered sensor does not wait for
+            // the previous frame's transfer): the frame carries this instant.
+            queued_trigger_ns_.push_back(received_ns_ != 0 ? received_ns_ : WallNanos());
+          }
         }
       }
       start_ack(kWriteRegAck, 4);
@@ -301,7 +362,10 @@ void GvDevice::UpdateStream() {
   const bool on = arv_fake_camera_get_control_channel_privilege(fake_) != 0 &&
                   arv_fake_camera_get_acquisition_status(fake_) != 0;
   if (!on) {
-    queued_triggers_ = 0;
+    {
+      std::lock_guard<std::mutex> lock(stream_mu_);
+      queued_trigger_ns_.clear();
+    }
     if (streaming_) {
       g_object_unref(buffer_);
       buffer_ = nullptr;
@@ -323,9 +387,27 @@ void GvDevice::UpdateStream() {
     // One frame per TriggerSoftware command (counted above), or one for the
     // register when it was set from outside (the Line0 emulation).
     const bool armed = arv_fake_camera_check_and_acknowledge_software_trigger(fake_);
-    const int frames = std::max(queued_triggers_, armed ? 1 : 0);
-    queued_triggers_ = 0;
-    for (int i = 0; i < frames && !stop_.load(); ++i) SendFrame();
+    bool any = false;
+    {
+      std::lock_guard<std::mutex> lock(stream_mu_);
+      any = !queued_trigger_ns_.empty();
+    }
+    if (!any && armed) {
+      answering_trigger_ns_ = 0;
+      SendFrame();
+    }
+    while (!stop_.load()) {
+      {
+        std::lock_guard<std::mutex> lock(stream_mu_);
+        if (queued_trigger_ns_.empty()) break;
+        answering_trigger_ns_ = queued_trigger_ns_.front();
+        queued_trigger_ns_.pop_front();
+      }
+      SendFrame();
+      if (arv_fake_camera_get_acquisition_status(fake_) == 0) break;
+    }
+    (void)arv_fake_camera_check_and_acknowledge_software_trigger(fake_);  // counted in the queue above
+    answering_trigger_ns_ = 0;
   } else if (arv_fake_camera_is_in_free_running_mode(fake_)) {
     // The fake camera's frame clock: AcquisitionFramePeriod on wall-clock multiples.
     guint64 next = 0;

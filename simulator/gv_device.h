@@ -18,11 +18,15 @@
 // XML and the image fill in the ArvFakeCamera (arv_fake_camera_read/
 // write_memory, arv_fake_camera_fill_buffer with the fill-pattern callback), so
 // a receiver (the capture daemon, arv-viewer, arv-camera-test) sees the same
-// device as before. What changes is when things happen: its thread sleeps in
-// ppoll() until a GVCP packet, a Wake() (the studio's Line0 emulation writes
-// the trigger registers from outside) or the next free-run frame time, and a
-// TriggerSoftware write is answered with a frame at once. Free run keeps the
-// fake camera's frame clock (AcquisitionFramePeriod on wall-clock multiples).
+// device as before. What changes is when things happen: its GVCP thread sleeps
+// in ppoll() until a GVCP packet or a Wake() (the studio's Line0 emulation
+// writes the trigger registers from outside) and acks at once; its stream
+// thread sleeps until there is a frame to send (a TriggerSoftware write is
+// answered with a frame at once, stamped with the command's kernel receive
+// time, when the exposure starts) or the next free-run frame time. Filling a
+// frame (the fill callback may wait for a render) never holds back an ack: a
+// receiver's trigger write blocks until it. Free run keeps the fake camera's
+// frame clock (AcquisitionFramePeriod on wall-clock multiples).
 //
 // Packet layouts: GigE Vision 2.0 §15–16 (GVCP header: key 0x42, flags,
 // command, length, request id; acks: status, command, length, ack id) and
@@ -30,7 +34,9 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -48,13 +54,14 @@ struct GvDeviceCounters {
   uint64_t frames_sent = 0;     // frames whose packets went out
   uint64_t frames_dropped = 0;  // frames not sent (SetDropping)
   uint64_t send_errors = 0;     // GVSP sendto failures
+  uint64_t triggers_ignored = 0;  // TriggerSoftware while busy (one already waiting)
 };
 
 class GvDevice {
  public:
   // Binds GVCP (address:3956) and the GVSP source socket on `address`, and the
   // global discovery port (255.255.255.255:3956, shared with the other devices
-  // of the process); starts the device thread. The ArvFakeCamera is created
+  // of the process); starts the device threads (GVCP, stream). The ArvFakeCamera is created
   // with `serial` and the default GenICam XML; configure it (fake()) before
   // a receiver connects.
   static Result<std::unique_ptr<GvDevice>> Start(const std::string& address, const std::string& serial);
@@ -68,14 +75,27 @@ class GvDevice {
   void Wake();
   // While true, frames are filled (the callback runs) but none of their packets
   // is sent: the whole frame is lost on the wire (the simulator's drop fault).
-  // Called from the fill callback, i.e. on the device thread, for the frame
+  // Called from the fill callback, i.e. on the stream thread, for the frame
   // being filled.
   void SetDropping(bool dropping) { dropping_ = dropping; }
+  // From the fill callback (stream thread): when the TriggerSoftware command
+  // that the frame being filled answers was received (host wall clock, ns),
+  // i.e. when its exposure started; 0 when the frame answers none (a trigger
+  // register set from outside, free run).
+  int64_t answering_trigger_wall_ns() const { return answering_trigger_ns_; }
+  // When the TriggerSoftware command waiting behind the frame being filled was
+  // received (0: none waits).
+  int64_t waiting_trigger_wall_ns() {
+    std::lock_guard<std::mutex> lock(stream_mu_);
+    return queued_trigger_ns_.empty() ? 0 : queued_trigger_ns_.front();
+  }
   GvDeviceCounters counters() const;
 
  private:
   GvDevice() = default;
-  void Loop();
+  void Loop();        // GVCP: answers at once, queues triggers
+  void StreamLoop();  // GVSP: fills and sends frames
+  void Kick();
   void HandleGvcp(int fd);
   void Answer(int fd, const uint8_t* packet, size_t size, const void* from, unsigned from_len);
   void UpdateStream();
@@ -84,9 +104,12 @@ class GvDevice {
   ArvFakeCamera* fake_ = nullptr;
   int gvcp_fd_ = -1, discovery_fd_ = -1, gvsp_fd_ = -1, wake_fd_ = -1;
   std::atomic<bool> stop_{false};
-  std::thread thread_;
+  std::thread thread_, stream_thread_;
+  std::mutex stream_mu_;  // guards queued_trigger_ns_, kicked_
+  std::condition_variable stream_cv_;
+  bool kicked_ = false;
 
-  // Device thread only.
+  // Stream thread only (streaming state), GVCP thread only (controller state).
   bool streaming_ = false;
   ArvBuffer* buffer_ = nullptr;
   size_t payload_ = 0;
@@ -96,7 +119,9 @@ class GvDevice {
   uint16_t controller_port_ = 0;
   int64_t controller_time_us_ = 0;
   bool dropping_ = false;
-  int queued_triggers_ = 0;  // TriggerSoftware commands not yet answered
+  std::deque<int64_t> queued_trigger_ns_;  // TriggerSoftware commands not yet answered (wall ns received)
+  int64_t answering_trigger_ns_ = 0;       // the one the frame being filled answers (0: none)
+  int64_t received_ns_ = 0;                // kernel receive stamp of the GVCP packet being answered
   bool has_last_trigger_id_ = false;
   uint16_t last_trigger_id_ = 0;  // GVCP request id of the last one (retries repeat it)
 

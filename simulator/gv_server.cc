@@ -169,11 +169,47 @@ void OnBufferFinalized(gpointer data, GObject*) {
   ctx->capacity = 0;
 }
 
+// The studio's clock for software triggers (ServeOptions::trigger_clock_hz):
+// a trigger at wall time t is room instant round((t − t0) · rate), t0 = the
+// first software trigger of the serve, shared by every camera. The capture
+// daemon fires trigger n on every camera at the same tick, a period apart, so
+// its writes reach the cameras within a small fraction of a period of
+// t0 + n / rate: each camera's frame for trigger n is instant n, whatever it
+// did before (a trigger it missed, a reopen during which it got none) — what a
+// real camera shows is the scene when its exposure started.
+class TriggerClock {
+ public:
+  explicit TriggerClock(double rate_hz) : rate_hz_(rate_hz) {}
+  bool enabled() const { return rate_hz_ > 0; }
+  int64_t IndexOf(int64_t wall_ns) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!started_) {
+      started_ = true;
+      t0_ = wall_ns;
+    }
+    return std::max<int64_t>(0, std::llround(static_cast<double>(wall_ns - t0_) * 1e-9 * rate_hz_));
+  }
+  // The same without starting the clock (0 until it has started).
+  int64_t Peek(int64_t wall_ns) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!started_) return 0;
+    return std::max<int64_t>(0, std::llround(static_cast<double>(wall_ns - t0_) * 1e-9 * rate_hz_));
+  }
+  double rate_hz() const { return rate_hz_; }
+
+ private:
+  const double rate_hz_;
+  std::mutex mu_;
+  bool started_ = false;
+  int64_t t0_ = 0;
+};
+
 struct Shared {
   const GvFrameSource* source = nullptr;
   const ServeOptions* options = nullptr;
   FaultPlan plan;
   TriggerRecord* record = nullptr;
+  TriggerClock* trigger_clock = nullptr;
 };
 
 class CameraServer {
@@ -318,6 +354,7 @@ class CameraServer {
   // On the device's thread, for every frame it sends.
   void Fill(DeviceContext* ctx, ArvBuffer* buffer, ArvPixelFormat format) {
     TriggerEntry e;
+    int64_t trigger_ns = 0;  // software trigger: when its command arrived (0 = unknown)
     e.camera = index_;
     e.generation = ctx->generation;
     e.wall_ns = WallNanos();
@@ -339,7 +376,15 @@ class CameraServer {
         arv_fake_camera_write_register(ctx->fake, kRegTriggerSource, kTriggerSourceLine0);
       } else if (ReadReg(ctx->fake, kRegTriggerMode) == 1) {
         e.source = TriggerSource::kSoftware;
-        e.trigger_index = software_count_++;
+        // The "hullcast" device knows when the command came; Aravis' device
+        // only lets us see the frame being filled (its trigger poll later).
+        trigger_ns = ctx->device ? ctx->device->answering_trigger_wall_ns() : 0;
+        if (shared_.trigger_clock != nullptr && shared_.trigger_clock->enabled()) {
+          e.trigger_index = shared_.trigger_clock->IndexOf(trigger_ns != 0 ? trigger_ns : e.wall_ns);
+          ++software_count_;
+        } else {
+          e.trigger_index = software_count_++;
+        }
       } else {
         e.source = TriggerSource::kFreeRun;
         e.trigger_index = freerun_count_++;
@@ -358,9 +403,12 @@ class CameraServer {
       ctx->dropping = e.dropped;
     }
     e.jitter_ns = shared_.plan.TimestampJitterNs(index_, e.trigger_index);
-    const uint64_t ts = arv_buffer_get_timestamp(buffer);
+    // The GVSP timestamp is the start of the exposure: for a software trigger
+    // on the "hullcast" device the command's arrival (a queued frame is sent
+    // late, but was exposed then), otherwise when the fake camera filled it.
+    const uint64_t ts = trigger_ns != 0 ? static_cast<uint64_t>(trigger_ns) : arv_buffer_get_timestamp(buffer);
     e.timestamp_ns = static_cast<uint64_t>(static_cast<int64_t>(ts) + e.jitter_ns);
-    if (e.jitter_ns != 0) arv_buffer_set_timestamp(buffer, e.timestamp_ns);
+    if (e.timestamp_ns != arv_buffer_get_timestamp(buffer)) arv_buffer_set_timestamp(buffer, e.timestamp_ns);
 
     if (buffer != ctx->buffer) {
       // A new stream: the device allocated this buffer for the payload of the
@@ -389,7 +437,17 @@ class CameraServer {
         if (render_failures_.fetch_add(1) < 5) L()->warn("{}: frame {}: {}", spec_.id, e.scene_frame, s.ToString());
       }
     }
-    prefetch_.Request(e.scene_frame + 1);
+    int64_t next = e.scene_frame + 1;
+    if (e.source == TriggerSource::kSoftware && shared_.trigger_clock != nullptr && shared_.trigger_clock->enabled()) {
+      // The next frame shows the instant of the next trigger this camera takes:
+      // the one waiting already, or the next tick's. (Not simply this one's
+      // + 1: a camera that is ignoring triggers, or one in lockstep, skips
+      // instants, and a wrong guess costs a render on this thread.)
+      const int64_t waiting = ctx->device ? ctx->device->waiting_trigger_wall_ns() : 0;
+      const int64_t at = waiting != 0 ? waiting : WallNanos() + static_cast<int64_t>(0.5e9 / shared_.trigger_clock->rate_hz());
+      next = std::max(next, shared_.options->first_frame + shared_.trigger_clock->Peek(at));
+    }
+    prefetch_.Request(next);
     frames_.fetch_add(1);
     if (e.dropped) dropped_.fetch_add(1);
     shared_.record->Add(e);
@@ -444,6 +502,9 @@ Status ServeOptions::Validate(int num_cameras) const {
                                 " is not in [0, trigger_poll_hz]");
   }
   if (first_frame < 0) return InvalidArgumentError("serve.first_frame: must be >= 0");
+  if (!(trigger_clock_hz >= 0 && trigger_clock_hz <= 1000)) {
+    return InvalidArgumentError("serve.trigger_clock_hz: " + std::to_string(trigger_clock_hz) + " is not in [0, 1000]");
+  }
   if (packet_size < 576 || packet_size > 65000) {
     return InvalidArgumentError("serve.packet_size: " + std::to_string(packet_size) + " is not in [576, 65000]");
   }
@@ -469,6 +530,7 @@ Status ServeOptions::Validate(int num_cameras) const {
 Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
   ServeOptions o;
   o.line0_rate_hz = config.frame_rate;
+  o.trigger_clock_hz = config.frame_rate;
   for (const auto& c : config.cameras) {
     if (c.backend != "aravis") continue;
     GvCameraSpec spec;
@@ -486,7 +548,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
     if (!serve.IsMap()) return InvalidArgumentError(where + ": expected a map");
     static const std::set<std::string> known = {"first_address", "serial_prefix", "pixel_format", "line0_rate_hz",
                                                 "trigger_poll_hz", "first_frame", "prefetch", "config_out", "packet_size",
-                                                "trigger_log", "device"};
+                                                "trigger_log", "device", "trigger_clock_hz"};
     for (const auto& kv : serve) {
       const std::string key = kv.first.as<std::string>();
       if (!known.count(key)) return InvalidArgumentError(where + ": unknown key '" + key + "'");
@@ -503,6 +565,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
         else if (key == "config_out") o.config_out = kv.second.as<std::string>();
         else if (key == "trigger_log") o.trigger_log = kv.second.as<std::string>();
         else if (key == "device") o.device = kv.second.as<std::string>();
+        else if (key == "trigger_clock_hz") o.trigger_clock_hz = kv.second.as<double>();
       } catch (const YAML::Exception&) {
         return InvalidArgumentError(where + "." + key + ": cannot read '" + kv.second.Scalar() + "'");
       }
@@ -602,6 +665,7 @@ struct GvServer::Impl {
   ServeOptions options;
   Shared shared;
   std::unique_ptr<TriggerRecord> record;
+  std::unique_ptr<TriggerClock> trigger_clock;
   std::vector<GvCameraSpec> specs;
   std::vector<std::unique_ptr<CameraServer>> cameras;
   std::string config_path;
@@ -683,6 +747,8 @@ Result<std::unique_ptr<GvServer>> GvServer::Start(const GvFrameSource& source, c
   impl->shared.options = &impl->options;
   impl->shared.plan = FaultPlan(options.faults);
   impl->shared.record = impl->record.get();
+  impl->trigger_clock = std::make_unique<TriggerClock>(options.trigger_clock_hz);
+  impl->shared.trigger_clock = impl->trigger_clock.get();
   if (!options.trigger_log.empty()) HC_RETURN_IF_ERROR(impl->record->OpenLog(options.trigger_log));
 
   HC_ASSIGN_OR_RETURN(in_addr first, ParseIpv4(options.first_address, "serve.first_address"));

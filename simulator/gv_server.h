@@ -27,8 +27,9 @@
 //    write itself and sleeps otherwise (gv_device.h).
 //  - ("aravis") Its register holds only one pending software trigger: a
 //    receiver must wait for frame n before it fires trigger n + 1 (a real camera
-//    also ignores triggers while busy). "hullcast" answers every TriggerSoftware
-//    command with one frame, also those that arrive while it is busy.
+//    also ignores triggers while busy). "hullcast" answers each TriggerSoftware
+//    command with one frame, also one that arrives while the previous frame is
+//    being sent; a further one while that one waits is ignored (overtrigger).
 //  - It has no trigger input line: with TriggerSource = Line0 it sends nothing.
 //    Our sync generator emulates the line: on a pulse it briefly sets the device's
 //    TriggerSource register to Software and fires TriggerSoftware; the fill
@@ -90,10 +91,12 @@ struct ServeOptions {
   // Who serves the registers on the wire: "aravis" (ArvGvFakeCamera's device
   // thread, which polls its trigger on a time grid) or "hullcast"
   // (simulator/gv_device.h, event-driven: a trigger is answered at once, no
-  // polling). "aravis" stays the default for now: with "hullcast" the
-  // capture_sim integration test (8 cameras, software trigger at 25 Hz) loses
-  // and mislabels frames on this loaded machine in some runs, cause not found
-  // yet (the device alone keeps up: tests/unit/simulator/gv_device_test.cc).
+  // polling). "aravis" stays the default for now. The capture_sim test runs
+  // "hullcast": its exposure stamps (the trigger command's kernel receive
+  // time) let the capture daemon check each frame id against its trigger
+  // writes (capture/sync.h). (It once lost and mislabelled frames there: the
+  // daemon's ids were then the camera's frame count, which a reopen or an
+  // ignored trigger shifts, and every queued trigger got a frame however late.)
   std::string device = "aravis";
   // "aravis" device only: how often it looks at its trigger register; the
   // latency of a software trigger is at most 1 / trigger_poll_hz (fake camera
@@ -105,6 +108,18 @@ struct ServeOptions {
   // calls (Aravis' fake camera defaults to 1400).
   int packet_size = 8192;
   int64_t first_frame = 0;  // scene frame of trigger index 0
+  // Software trigger: what a frame's trigger index (and so the scene it shows)
+  // is. 0: the camera's own frame count (0, 1, 2, … over the serve) — right
+  // for a client that waits for frame k before it fires trigger k + 1. > 0
+  // (FromConfig: the studio frame rate, which is the capture daemon's trigger
+  // rate): the room instant of the trigger on a clock of this rate shared by
+  // all cameras, round((t − t0) · rate) with t0 the serve's first software
+  // trigger and t when the command arrived ("hullcast" device) or when the
+  // frame was filled ("aravis", up to one trigger poll and any starvation
+  // later). A camera that missed or folded a trigger, or got none for a while,
+  // then still shows — and is recorded under — the instant it was triggered
+  // at, as a real camera would.
+  double trigger_clock_hz = 0.0;
   // Render the next frame of each camera in the background while the receiver
   // works on the current one, so the device's thread (which also answers GVCP)
   // only converts and copies.

@@ -30,7 +30,9 @@ struct TriggerEntry {
   int camera = 0;
   // Line0: the studio's sync pulse number (the same for every camera).
   // Software / free run: how many frames this camera produced in that mode before,
-  // counted over the whole serve (outages included), starting at 0.
+  // counted over the whole serve (outages included), starting at 0 — or, for a
+  // software trigger with ServeOptions::trigger_clock_hz > 0, the room instant
+  // of the trigger on the studio's shared clock (gv_server.h).
   int64_t trigger_index = 0;
   TriggerSource source = TriggerSource::kSoftware;
   int64_t scene_frame = 0;    // frame index given to the renderer
