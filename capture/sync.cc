@@ -40,9 +40,11 @@ constexpr size_t kMinSamples = 3;
 // How far past its write's ack a camera's timestamp may put the trigger's
 // receipt: its exposure latency jitters a little (TimeAgrees).
 constexpr int64_t kSlackNs = 500'000;
-// An offset interval this narrow, consistent over a full window, means the
-// camera stamps its exposures at a fixed latency after its triggers.
+// An offset interval this narrow, consistent over this many frames, means the
+// camera stamps its exposures at a fixed latency after its triggers (one whose
+// stamps lag by a varying amount contradicts itself within a few frames).
 constexpr int64_t kTrustedWidthNs = 2'000'000;
+constexpr size_t kTrustedSamples = 8;
 
 }  // namespace
 
@@ -227,7 +229,7 @@ bool TriggerLedger::OffsetEstablished() const {
 
 bool TriggerLedger::OffsetTrusted() const {
   const auto r = OffsetInterval();
-  return offset_samples_.size() >= options_.window && r && r->first <= r->second &&
+  return offset_samples_.size() >= kTrustedSamples && r && r->first <= r->second &&
          r->second - r->first <= kTrustedWidthNs;
 }
 

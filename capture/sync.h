@@ -43,7 +43,7 @@
 // timestamps lag its triggers by a varying amount gives (Aravis' fake camera
 // stamps at its trigger poll; a camera that queues a trigger while busy
 // exposes late). So that frame is published only for a camera whose offset
-// has been one narrow interval (≤ 2 ms) over a full window of frames; a
+// has been one narrow interval (≤ 2 ms) over the last 8 or more frames; a
 // starved camera that ignores every other trigger then still delivers what it
 // exposes.
 // A session's first anchor needs the frame's arrival to be unambiguous: the

@@ -289,11 +289,13 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   // views every 40 ms and its cameras ignore triggers: what the daemon is
   // answerable for is keeping most of what the cameras produced, and a room
   // that stays usable.
-  // Measured on this 2-core machine at load 10–20 (other builds beside it):
-  // the cameras produced 45–55 % of the views, the daemon kept 88–97 % of
-  // those, 0 wrong ids in every run.
-  EXPECT_GE(kept, 0.8) << "the daemon dropped more than a fifth of the views the cameras produced";
-  EXPECT_LE(dropped, 0.7) << "fewer than 30 % of the views of the room";
+  // Measured on this 2-core machine at load 10–25 (other builds beside it,
+  // plus two busy loops): the cameras produced 22–55 % of the views, the
+  // daemon kept 90–97 % of those, 0 wrong ids in every run. The room-level
+  // bound only catches a room that stopped working; the daemon's share is
+  // the one it answers for.
+  EXPECT_GE(kept, 0.85) << "the daemon dropped more than 15 % of the views the cameras produced";
+  EXPECT_LE(dropped, 0.9) << "fewer than 10 % of the views of the room";
   ASSERT_GT(iou_n, 0);
   EXPECT_GE(iou_sum / iou_n, 0.97);
 }
