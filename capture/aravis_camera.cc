@@ -283,7 +283,19 @@ Result<CameraFrame> AravisCamera::Grab(const Deadline& deadline) {
     timeouts_.fetch_add(1, std::memory_order_relaxed);
     return DeadlineExceededError(Describe() + ": no frame before the deadline");
   }
+  // Drain to the newest finished buffer: frames that queued up while this
+  // camera's pipeline was busy are older than the one behind them, and the
+  // room is live (handing them out oldest first makes every later view late
+  // too). The passed-over ones go back to the pool, counted.
+  uint64_t skipped = 0;
+  for (ArvBuffer* newer = arv_stream_try_pop_buffer(stream); newer != nullptr;
+       newer = arv_stream_try_pop_buffer(stream)) {
+    arv_stream_push_buffer(stream, b);
+    b = newer;
+    ++skipped;
+  }
   CameraFrame f;
+  f.skipped_before = skipped;
   f.host_wall_ns = WallNanos();
   f.host_monotonic_ns = MonotonicNanos();
   // When the frame reached the host: Aravis' receive thread stamps the leader

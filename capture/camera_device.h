@@ -61,6 +61,9 @@ struct CameraFrame {
   double exposure_us = 0;            // as configured (or from chunk data)
   double gain_db = 0;
   bool complete = true;              // false: missing packets, truncated
+  // Finished frames the backend passed over in its receive queue to hand out
+  // this newer one (a live room wants the newest view, not a backlog).
+  uint64_t skipped_before = 0;
 };
 
 struct CameraStats {

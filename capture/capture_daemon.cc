@@ -29,7 +29,12 @@ Status Read(const YAML::Node& node, const std::string& key, const std::string& w
 
 }  // namespace
 
+const char* CameraClockName(CameraClock clock) { return clock == CameraClock::kRoom ? "room" : "own"; }
+
 Status CaptureOptions::Validate() const {
+  if (!(exposure_tolerance > 0 && exposure_tolerance < 0.5)) {
+    return InvalidArgumentError("capture.exposure_tolerance must be in (0, 0.5)");
+  }
   if (!(frame_rate > 0 && frame_rate <= 1000)) return InvalidArgumentError("capture.frame_rate must be in (0, 1000]");
   if (!(slot_tolerance > 0 && slot_tolerance < 0.5)) return InvalidArgumentError("capture.slot_tolerance must be in (0, 0.5)");
   HC_RETURN_IF_ERROR(camera.Validate().WithContext("capture.camera"));
@@ -57,6 +62,11 @@ Result<CaptureOptions> CaptureOptions::FromConfig(const StudioConfig& config) {
   o.camera.frame_rate = config.frame_rate;
   const YAML::Node& n = config.capture;
   const std::string w = config.source + ": capture";
+  // A simulated room (a sim: section: `hullcast studio` serves its cameras with
+  // `sim --serve`) has cameras that stamp this host's wall clock, i.e. exactly
+  // PTP-synchronised ones (simulator/gv_server.cc); a real room says what its
+  // cameras do (camera_clock: room for PTP cameras in the hosts' time base).
+  if (config.sim.IsMap() && config.sim.size() > 0) o.camera_clock = CameraClock::kRoom;
   if (n && n.IsMap()) {
     std::string trigger, origin;
     HC_RETURN_IF_ERROR(Read(n, "trigger", w, &trigger));
@@ -70,6 +80,14 @@ Result<CaptureOptions> CaptureOptions::FromConfig(const StudioConfig& config) {
     else if (!origin.empty() && origin != "start") return InvalidArgumentError(w + ".frame_id_origin: '" + origin + "' is not start or wall");
     HC_RETURN_IF_ERROR(Read(n, "frame_rate", w, &o.frame_rate));
     HC_RETURN_IF_ERROR(Read(n, "slot_tolerance", w, &o.slot_tolerance));
+    HC_RETURN_IF_ERROR(Read(n, "exposure_tolerance", w, &o.exposure_tolerance));
+    std::string camera_clock;
+    HC_RETURN_IF_ERROR(Read(n, "camera_clock", w, &camera_clock));
+    if (camera_clock == "room") o.camera_clock = CameraClock::kRoom;
+    else if (camera_clock == "own") o.camera_clock = CameraClock::kOwn;
+    else if (!camera_clock.empty()) {
+      return InvalidArgumentError(w + ".camera_clock: '" + camera_clock + "' is not own or room");
+    }
     HC_RETURN_IF_ERROR(Read(n, "background_dir", w, &o.background_dir));
     HC_RETURN_IF_ERROR(Read(n, "learn_frames", w, &o.learn_frames));
     HC_RETURN_IF_ERROR(Read(n, "send_jpeg", w, &o.send_jpeg));
@@ -147,24 +165,29 @@ Result<std::unique_ptr<CameraDevice>> MakeCamera(const CameraConfig& camera) {
 
 namespace {
 
-// The room's trigger clock: tick n at start + n·period. Every camera's trigger
-// thread sleeps until the next tick's instant itself (one wake-up, no hop
-// through a clock thread: on a loaded host each wake-up can cost a time
-// slice), so all cameras get trigger n at the same instant.
+// The room's trigger clock: tick n at wall time epoch + n·period, on the grid
+// of the period (kWall: epoch 0, tick n is wall time n·period, shared by every
+// host under NTP/PTP; kStart: tick 0 is the next grid point after Start, so the
+// exposure slots of PTP cameras (capture/sync.h ExposureSlotter) and the
+// simulator's trigger clock (simulator/gv_server.cc) agree on the instants in
+// both modes). Waits are on the wall clock: the instants are wall-clock times,
+// and a PTP camera stamps its exposures in that time base, so a monotonic
+// clock that drifts from it (NTP slewing) would move the triggers away from
+// their slots. Every camera's trigger thread sleeps until the next tick's
+// instant itself (one wake-up, no hop through a clock thread: on a loaded
+// host each wake-up can cost a time slice), so all cameras get trigger n at
+// the same instant.
 class TickClock {
  public:
-  // Starts the ticks (tick `first` now, or at the next wall-clock slot) and
-  // returns at once; the trigger threads do the waiting.
+  // Starts the ticks (at the next grid point) and returns at once; the trigger
+  // threads do the waiting.
   void Start(double rate_hz, FrameIdOrigin origin) {
     const int64_t period = static_cast<int64_t>(1e9 / rate_hz);
-    // kWall: tick n is wall time n·period (shared by every host under NTP/PTP).
-    const int64_t wall0 = WallNanos(), mono0 = MonotonicNanos();
-    const int64_t first = origin == FrameIdOrigin::kWall ? wall0 / period + 1 : 0;
-    const int64_t start_mono = origin == FrameIdOrigin::kWall ? mono0 + (first * period - wall0) : mono0;
+    const int64_t next_slot = WallNanos() / period + 1;
     std::lock_guard<std::mutex> lock(mu_);
     period_ = period;
-    first_ = first;
-    start_mono_ = start_mono;
+    first_ = origin == FrameIdOrigin::kWall ? next_slot : 0;
+    epoch_wall_ = origin == FrameIdOrigin::kWall ? 0 : next_slot * period;
     started_ = true;
     cv_.notify_all();
   }
@@ -176,26 +199,39 @@ class TickClock {
     cv_.wait(lock, [&] { return stop->load() || started_; });
     if (stop->load()) return -1;
     const int64_t next = std::max(last + 1, first_);
-    const auto at = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_mono_ + (next - first_) * period_));
-    if (cv_.wait_until(lock, at, [&] { return stop->load(); })) return -1;
-    const int64_t due = first_ + (MonotonicNanos() - start_mono_) / period_;
+    const int64_t target = epoch_wall_ + next * period_;
+    for (int64_t wall = WallNanos(); wall < target; wall = WallNanos()) {
+      const auto at = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(MonotonicNanos() + target - wall));
+      if (cv_.wait_until(lock, at, [&] { return stop->load(); })) return -1;
+    }
+    const int64_t due = (WallNanos() - epoch_wall_) / period_;
     return std::max(next, due);
   }
   void Wake() {
     std::lock_guard<std::mutex> lock(mu_);
     cv_.notify_all();
   }
-  // The room instant of tick n (monotonic), once ticking.
-  int64_t InstantOf(int64_t n) {
+  bool started() {
     std::lock_guard<std::mutex> lock(mu_);
-    return start_mono_ + (n - first_) * period_;
+    return started_;
+  }
+  // The room instant of tick n on the wall clock, once ticking.
+  int64_t WallOf(int64_t n) {
+    std::lock_guard<std::mutex> lock(mu_);
+    return epoch_wall_ + n * period_;
+  }
+  // The same on the monotonic clock (as the ledger keeps its times).
+  int64_t InstantOf(int64_t n) { return WallOf(n) - WallNanos() + MonotonicNanos(); }
+  int64_t period_ns() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return period_;
   }
 
  private:
   std::mutex mu_;
   std::condition_variable cv_;
   bool started_ = false;
-  int64_t period_ = 0, first_ = 0, start_mono_ = 0;
+  int64_t period_ = 0, first_ = 0, epoch_wall_ = 0;
 };
 
 struct CameraState {
@@ -204,8 +240,9 @@ struct CameraState {
   std::unique_ptr<CameraDevice> device;
   std::atomic<bool> acquiring{false};
   std::mutex mu;  // guards everything below
-  TriggerLedger ledger;
-  std::unique_ptr<TimestampSlotter> slotter;
+  TriggerLedger ledger;                 // software trigger, camera_clock own
+  ExposureSlotter exposure;             // software trigger, camera_clock room
+  std::unique_ptr<TimestampSlotter> slotter;  // Line0 / free run
   std::deque<int64_t> publish_times;  // monotonic, last second (fps)
   CameraHealthSnapshot health;
   BackgroundModel model;
@@ -261,6 +298,19 @@ struct CaptureDaemon::Impl {
     return !stop.load();
   }
 
+  // Software trigger with the cameras on the room clock: ids from exposure stamps.
+  bool room_clock() const {
+    return options.trigger == TriggerMode::kSoftware && options.camera_clock == CameraClock::kRoom;
+  }
+  // Software-trigger triggers sent and not answered yet (caller holds c.mu).
+  size_t PendingTriggers(const CameraState& c) const {
+    return room_clock() ? c.exposure.pending() : c.ledger.pending();
+  }
+  const SyncCounters& Counters(const CameraState& c) const {
+    if (options.trigger != TriggerMode::kSoftware) return c.slotter->counters();
+    return room_clock() ? c.exposure.counters() : c.ledger.counters();
+  }
+
   void Error(CameraState& c, const Status& s) {
     std::lock_guard<std::mutex> lock(c.mu);
     ++c.health.errors;
@@ -281,6 +331,7 @@ struct CaptureDaemon::Impl {
     {
       std::lock_guard<std::mutex> lock(c.mu);
       c.ledger.Reset();
+      c.exposure.Reset();
     }
     st = c.device->Start();
     if (!st.ok()) {
@@ -306,8 +357,9 @@ struct CaptureDaemon::Impl {
       last = n;
       if (!c.acquiring.load()) continue;
       const int64_t t = MonotonicNanos();
+      const int64_t t_wall = WallNanos();
       const int64_t instant = clock.InstantOf(n);
-      if (t - instant > static_cast<int64_t>(c.ledger.options().exposure_tolerance * c.ledger.options().period_ns)) {
+      if (t - instant > static_cast<int64_t>(options.exposure_tolerance * clock.period_ns())) {
         // This thread woke too late (a loaded host): a trigger sent now would
         // expose nearer another instant than the other cameras' trigger n, and
         // its frame would not be given id n anyway. Not sent; its view is
@@ -322,14 +374,18 @@ struct CaptureDaemon::Impl {
       // never saw it).
       {
         std::lock_guard<std::mutex> lock(c.mu);
-        if (c.ledger.WantsLockstep() && c.ledger.pending() > 0) {
+        if (room_clock()) {
+          // The exposure stamp names the instant: no anchoring, every tick goes out.
+          c.exposure.Sent(static_cast<uint64_t>(n), t_wall);
+        } else if (c.ledger.WantsLockstep() && c.ledger.pending() > 0) {
           // Not anchored yet: one trigger in flight until it is answered (or
           // expires), so the anchor is unambiguous (capture/sync.h).
           ++c.health.lockstep_skips;
           ++c.dropped_since_publish;
           continue;
+        } else {
+          c.ledger.Sent(static_cast<uint64_t>(n), t, instant);
         }
-        c.ledger.Sent(static_cast<uint64_t>(n), t, instant);
         // Overdue from the attempt: a camera that is away makes the write itself
         // hang in GVCP retries and fail, and must still be reported within 1 s.
         if (c.overdue_since == 0) c.overdue_since = t;
@@ -342,10 +398,10 @@ struct CaptureDaemon::Impl {
       }
       std::lock_guard<std::mutex> lock(c.mu);
       if (s.ok()) {
-        c.ledger.Acked(static_cast<uint64_t>(n), acked);
+        if (!room_clock()) c.ledger.Acked(static_cast<uint64_t>(n), acked);
         ++c.health.triggers;
       } else {
-        c.ledger.Unsend(static_cast<uint64_t>(n));
+        if (!room_clock()) c.ledger.Unsend(static_cast<uint64_t>(n));
         c.health.last_error = s.ToString();
         log->debug("{}: trigger {} failed: {}", c.config.id, n, s.ToString());
       }
@@ -394,7 +450,8 @@ struct CaptureDaemon::Impl {
         // Triggers unanswered past the late limit are lost (and a camera in
         // lockstep gets its next trigger).
         std::lock_guard<std::mutex> lock(c.mu);
-        c.dropped_since_publish += c.ledger.ExpireOlderThan(now, c.ledger.options().late_ns);
+        c.dropped_since_publish += room_clock() ? c.exposure.ExpireOlderThan(WallNanos(), c.exposure.options().late_ns)
+                                                : c.ledger.ExpireOlderThan(now, c.ledger.options().late_ns);
       }
       if (!grabbed.ok()) {
         int64_t overdue = 0;
@@ -427,9 +484,39 @@ struct CaptureDaemon::Impl {
           c.health.up = true;
           log->info("{}: up", c.config.id);
         }
-        const auto& k0 = options.trigger == TriggerMode::kSoftware ? c.ledger.counters() : c.slotter->counters();
-        const uint64_t before = k0.lost + k0.mismatched + k0.late;
-        if (options.trigger == TriggerMode::kSoftware) {
+        const auto& k0 = Counters(c);
+        const uint64_t before = k0.lost + k0.mismatched + k0.late + k0.duplicates;
+        c.health.skipped += frame.skipped_before;
+        c.dropped_since_publish += frame.skipped_before;
+        if (room_clock()) {
+          // The exposure stamp (room clock) names the instant; the arrival is
+          // Aravis' receive stamp on the same clock.
+          if (frame.camera_timestamp_ns <= 0) {
+            ++c.health.failures;
+            c.health.last_error = "no camera timestamp (camera_clock: room needs one)";
+          } else {
+            id = c.exposure.Arrived(frame.camera_timestamp_ns, frame.host_wall_ns);
+            if (!id.has_value()) {
+              const SyncCounters& k1 = c.exposure.counters();
+              if (k1.mismatched + k1.duplicates > 0 && (k1.mismatched + k1.duplicates) % 200 == 1) {
+                // Rare for a camera on the room clock (a stale frame after a
+                // reopen); steady for one whose clock is not: say so, once in a while.
+                log->warn("{}: frame without an id ({}): {} such frames so far; exposure {:.3f} ms before arrival "
+                          "(camera_clock: room needs PTP cameras in the hosts' time base)",
+                          c.config.id, c.exposure.last_reason(), k1.mismatched + k1.duplicates,
+                          (frame.host_wall_ns - frame.camera_timestamp_ns) / 1e6);
+              } else if (log->should_log(spdlog::level::debug)) {
+                log->debug("{}: no id ({}): exposed {:.3f} ms after the instant {}, arrived {:.3f} ms later",
+                           c.config.id, c.exposure.last_reason(),
+                           std::fmod(static_cast<double>(frame.camera_timestamp_ns - clock.WallOf(0)),
+                                     static_cast<double>(clock.period_ns())) / 1e6,
+                           (frame.camera_timestamp_ns - clock.WallOf(0)) / clock.period_ns(),
+                           (frame.host_wall_ns - frame.camera_timestamp_ns) / 1e6);
+              }
+            }
+            (void)c.exposure.ExpireOlderThan(WallNanos(), c.exposure.options().late_ns);  // counted in `lost` below
+          }
+        } else if (options.trigger == TriggerMode::kSoftware) {
           // The arrival is when the frame reached the host (the receiver's
           // stamp), not when this thread got round to it: a backlog here says
           // nothing about which trigger the camera answered.
@@ -450,19 +537,31 @@ struct CaptureDaemon::Impl {
           }
           (void)c.ledger.ExpireOlderThan(now, c.ledger.options().late_ns);  // counted in `lost` below
         } else {
-          // Camera timestamps are only a shared clock under PTP; otherwise the
-          // host's arrival time (NTP) is, minus nothing: transfer latency is
-          // well below the slot tolerance at studio rates.
-          id = c.slotter->Assign(frame.host_wall_ns);
+          // Camera timestamps are a shared clock under PTP (camera_clock:
+          // room); otherwise the host's arrival time (NTP) is, minus nothing:
+          // transfer latency is well below the slot tolerance at studio rates.
+          id = c.slotter->Assign(options.camera_clock == CameraClock::kRoom && frame.camera_timestamp_ns > 0
+                                     ? frame.camera_timestamp_ns
+                                     : frame.host_wall_ns);
         }
         // Still waiting for frames of triggers already sent (one may hang in
         // GVCP retries, so no new attempt restarts the timer): overdue from now.
-        c.overdue_since = options.trigger != TriggerMode::kSoftware || c.ledger.pending() > 0 ? now : 0;
-        const auto& k = options.trigger == TriggerMode::kSoftware ? c.ledger.counters() : c.slotter->counters();
-        c.dropped_since_publish += (k.lost + k.mismatched + k.late) - before;
+        c.overdue_since = options.trigger != TriggerMode::kSoftware || PendingTriggers(c) > 0 ? now : 0;
+        const auto& k = Counters(c);
+        c.dropped_since_publish += (k.lost + k.mismatched + k.late + k.duplicates) - before;
         c.health.last_frame_wall_ns = frame.host_wall_ns;
       }
       if (!id.has_value()) continue;
+      if (options.trigger == TriggerMode::kSoftware &&
+          WallNanos() - clock.WallOf(static_cast<int64_t>(*id)) > static_cast<int64_t>(options.late_ms) * 1000000) {
+        // Its instant is longer ago than the late limit (this thread fell
+        // behind): a view that old is no use to a live room, and processing it
+        // would only make the next ones late too.
+        std::lock_guard<std::mutex> lock(c.mu);
+        ++c.health.stale;
+        ++c.dropped_since_publish;
+        continue;
+      }
       if (!frame.complete) {
         std::lock_guard<std::mutex> lock(c.mu);
         ++c.health.failures;
@@ -592,11 +691,11 @@ struct CaptureDaemon::Impl {
     const int64_t now = MonotonicNanos();
     while (!c.publish_times.empty() && now - c.publish_times.front() > 1000000000) c.publish_times.pop_front();
     h.fps = static_cast<double>(c.publish_times.size());
-    const SyncCounters& k = options.trigger == TriggerMode::kSoftware ? c.ledger.counters() : c.slotter->counters();
+    const SyncCounters& k = Counters(c);
     h.lost = k.lost;
     h.mismatched = k.mismatched + k.duplicates;
     h.late = k.late;
-    h.drops = h.lost + h.mismatched + h.late + h.failures + h.late_triggers;
+    h.drops = h.lost + h.mismatched + h.late + h.failures + h.late_triggers + h.stale + h.skipped;
     h.background_age_s = c.model.empty() ? -1.0 : (WallNanos() - c.model_wall_ns) * 1e-9;
     return h;
   }
@@ -673,8 +772,10 @@ struct CaptureDaemon::Impl {
         ch->set_exposure_us(options.camera.exposure_us);
         ch->set_gain_db(options.camera.gain_db);
         if (log_now) {
-          log->info("{}: {} {:.1f} fps, {} published, {} dropped (lost {}, mismatched {}, failed {}), bg age {:.0f} s{}",
-                    h.id, h.up ? "up" : "DOWN", h.fps, h.published, h.drops, h.lost, h.mismatched, h.failures,
+          log->info("{}: {} {:.1f} fps, {} published, {} dropped (lost {}, mismatched {}, late {}, failed {}, "
+                    "triggers not sent {}, stale {}, skipped {}), bg age {:.0f} s{}",
+                    h.id, h.up ? "up" : "DOWN", h.fps, h.published, h.drops, h.lost, h.mismatched, h.late, h.failures,
+                    h.late_triggers + h.lockstep_skips, h.stale, h.skipped,
                     h.background_age_s, h.last_error.empty() ? "" : ", last error: " + h.last_error);
         }
       }
@@ -710,8 +811,15 @@ Result<std::unique_ptr<CaptureDaemon>> CaptureDaemon::Create(const StudioConfig&
     LedgerOptions lo;
     lo.period_ns = 1e9 / options.frame_rate;
     lo.late_ns = static_cast<int64_t>(options.late_ms) * 1000000;
+    lo.exposure_tolerance = options.exposure_tolerance;
     HC_RETURN_IF_ERROR(lo.Validate());
     c->ledger = TriggerLedger(lo);
+    ExposureSlotOptions eo;
+    eo.period_ns = static_cast<double>(static_cast<int64_t>(1e9 / options.frame_rate));  // the tick period
+    eo.tolerance = options.exposure_tolerance;
+    eo.late_ns = lo.late_ns;
+    HC_RETURN_IF_ERROR(eo.Validate());
+    c->exposure = ExposureSlotter(eo);  // epoch set when the trigger clock starts
     const std::string path = options.background_dir + "/" + cc.id + ".hcbg";
     if (std::filesystem::exists(path)) {
       auto model = BackgroundModel::Load(path);
@@ -758,6 +866,11 @@ Status CaptureDaemon::Start() {
         d.SleepFor(10);
       }
       d.clock.Start(d.options.frame_rate, d.options.frame_id_origin);
+      const int64_t epoch = d.clock.WallOf(0);
+      for (auto& c : d.cameras) {
+        std::lock_guard<std::mutex> lock(c->mu);
+        c->exposure.SetEpoch(epoch);
+      }
     });
   }
   bool usb = false;
@@ -776,8 +889,9 @@ Status CaptureDaemon::Start() {
   }
   d.health_thread = std::thread([&d] { d.HealthLoop(); });
   if (!d.config.endpoints.capture_control.empty()) d.control_thread = std::thread([&d] { d.ControlLoop(); });
-  d.log->info("capture: {} cameras, trigger {}, {} Hz, publishing on {}", d.cameras.size(),
-              TriggerModeName(d.options.trigger), d.options.frame_rate, d.pub_endpoint);
+  d.log->info("capture: {} cameras, trigger {}, {} Hz, camera clock {}, publishing on {}", d.cameras.size(),
+              TriggerModeName(d.options.trigger), d.options.frame_rate, CameraClockName(d.options.camera_clock),
+              d.pub_endpoint);
   return Status::Ok();
 }
 

@@ -33,6 +33,21 @@ enum class FrameIdOrigin {
   kWall,   // room id = wall-clock slot, epoch 0: hosts under NTP/PTP agree
 };
 
+// What the cameras' timestamps are (capture.camera_clock).
+enum class CameraClock {
+  // Each camera its own clock (no PTP, or PTP in another time base): software
+  // trigger ids from the cross-checked trigger ledger (capture/sync.h
+  // TriggerLedger); Line0 / free run slots from the host's arrival time.
+  kOwn,
+  // The room's clock: GigE Vision 2.0 cameras synchronised by PTP (IEEE 1588)
+  // to a grandmaster on the hosts' wall-clock time base, or the simulated
+  // cameras (they stamp this host's wall clock). The id is the exposure's room
+  // instant (capture/sync.h ExposureSlotter), which folded or missed triggers
+  // cannot shift; Line0 / free run slots from the exposure stamp too.
+  kRoom,
+};
+const char* CameraClockName(CameraClock clock);
+
 // The `capture:` section of the studio config (keys = field names; nested
 // `camera`, `background`, `silhouette`, `jpeg` maps).
 struct CaptureOptions {
@@ -40,6 +55,14 @@ struct CaptureOptions {
   double frame_rate = 25.0;             // trigger rate / slot rate (default: studio frame_rate)
   FrameIdOrigin frame_id_origin = FrameIdOrigin::kStart;
   double slot_tolerance = 0.25;         // Line0 / free run: fraction of a period
+  // `camera_clock: own | room`; FromConfig's default is room for a config with
+  // a sim: section (the simulated cameras), own otherwise.
+  CameraClock camera_clock = CameraClock::kOwn;
+  // Software trigger: a view exposed more than this fraction of a period after
+  // its trigger's instant shows another moment than the other cameras' views
+  // of the id (its trigger thread or the camera ran late) and is dropped as
+  // late; a trigger thread that wakes this late does not send.
+  double exposure_tolerance = 0.35;
   CameraSettings camera;                // per camera, pixel_format from cameras[]
   BackgroundOptions background;
   SilhouetteOptions silhouette;
@@ -79,6 +102,8 @@ struct CameraHealthSnapshot {
   uint64_t triggers = 0;
   uint64_t late_triggers = 0;   // software triggers not sent: this thread was too late for their tick
   uint64_t lockstep_skips = 0;  // ticks not sent while the frame ids were being anchored (one in flight)
+  uint64_t stale = 0;           // frames dropped older than late_ms before processing (a backlog)
+  uint64_t skipped = 0;         // frames passed over in the receive queue to take the newest
   double background_age_s = -1; // < 0: no model
   std::string last_error;
   int64_t last_frame_wall_ns = 0;

@@ -373,6 +373,90 @@ uint64_t TriggerLedger::ExpireOlderThan(int64_t now_ns, int64_t age_ns) {
   return n;
 }
 
+Status ExposureSlotOptions::Validate() const {
+  if (!(period_ns > 0)) return InvalidArgumentError("exposure slots: period must be > 0");
+  if (!(tolerance > 0 && tolerance < 0.5)) return InvalidArgumentError("exposure slots: tolerance must be in (0, 0.5)");
+  if (early_ns < 0 || early_ns >= period_ns * (1 - tolerance)) {
+    return InvalidArgumentError("exposure slots: early_ns must be in [0, (1 - tolerance) period)");
+  }
+  if (late_ns <= 0) return InvalidArgumentError("exposure slots: late limit must be > 0");
+  if (capacity < 1) return InvalidArgumentError("exposure slots: capacity must be >= 1");
+  return Status::Ok();
+}
+
+void ExposureSlotter::Sent(uint64_t frame_id, int64_t sent_ns) {
+  if (!pending_.empty() && pending_.back().frame_id >= frame_id) return;  // ids go forward; a repeat adds nothing
+  if (pending_.size() >= options_.capacity) {
+    pending_.pop_front();
+    ++counters_.lost;
+  }
+  pending_.push_back({frame_id, sent_ns});
+}
+
+std::optional<uint64_t> ExposureSlotter::Arrived(int64_t exposure_ns, int64_t arrival_ns) {
+  if (exposure_ns > arrival_ns + options_.early_ns) {
+    // Exposed after it arrived: the camera's clock is not the room's.
+    ++counters_.mismatched;
+    last_reason_ = "exposure stamped after the frame arrived: the camera clock is not the room clock";
+    return std::nullopt;
+  }
+  const double rel = static_cast<double>(exposure_ns - options_.epoch_ns + options_.early_ns);
+  if (rel < 0) {
+    ++counters_.mismatched;
+    last_reason_ = "exposed before the room's first trigger";
+    return std::nullopt;
+  }
+  // The instant at or before the exposure (allowing the clocks' error): no
+  // later trigger can have caused it, and an earlier one that did would have
+  // exposed more than (1 − tolerance) periods late, beyond the bound below.
+  const auto n = static_cast<uint64_t>(std::floor(rel / options_.period_ns));
+  const double after = static_cast<double>(exposure_ns - options_.epoch_ns) - static_cast<double>(n) * options_.period_ns;
+  auto it = std::find_if(pending_.begin(), pending_.end(), [&](const Pending& p) { return p.frame_id >= n; });
+  const bool sent = it != pending_.end() && it->frame_id == n && it->sent_ns <= arrival_ns + options_.early_ns;
+  if (last_id_.has_value() && n <= *last_id_) {
+    ++(n == *last_id_ ? counters_.duplicates : counters_.mismatched);
+    last_reason_ = "exposed at an instant this camera already gave (stale or repeated frame)";
+    return std::nullopt;
+  }
+  if (!sent) {
+    ++counters_.mismatched;
+    last_reason_ = "no trigger was sent to this camera for the instant of its exposure";
+    return std::nullopt;
+  }
+  // Triggers before n are answered by no frame (lost); n is answered, late or not.
+  for (auto k = pending_.begin(); k != it; ++k) ++counters_.lost;
+  pending_.erase(pending_.begin(), it + 1);
+  last_id_ = n;
+  if (after > options_.tolerance * options_.period_ns) {
+    ++counters_.late;
+    last_reason_ = "late: exposed too long after its trigger's instant";
+    return std::nullopt;
+  }
+  if (arrival_ns - exposure_ns > options_.late_ns) {
+    ++counters_.late;
+    last_reason_ = "late: arrived after the late limit";
+    return std::nullopt;
+  }
+  ++counters_.assigned;
+  last_reason_ = "";
+  return n;
+}
+
+void ExposureSlotter::Reset() {
+  counters_.lost += pending_.size();
+  pending_.clear();
+}
+
+uint64_t ExposureSlotter::ExpireOlderThan(int64_t now_ns, int64_t age_ns) {
+  uint64_t n = 0;
+  while (!pending_.empty() && now_ns - pending_.front().sent_ns > age_ns) {
+    pending_.pop_front();
+    ++n;
+  }
+  counters_.lost += n;
+  return n;
+}
+
 Status SlotOptions::Validate() const {
   if (!(period_ns > 0)) return InvalidArgumentError("slot period must be > 0");
   if (!(tolerance > 0 && tolerance < 0.5)) return InvalidArgumentError("slot tolerance must be in (0, 0.5)");

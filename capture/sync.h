@@ -222,6 +222,80 @@ class TriggerLedger {
   SyncCounters counters_;
 };
 
+// Software trigger, cameras whose clock is the room's (CaptureOptions::
+// camera_clock = room). GigE Vision 2.0 cameras synchronised by PTP (IEEE 1588)
+// to the room's grandmaster stamp every exposure in the room's time base, and
+// the simulated cameras stamp this host's clock, which is exactly that. The
+// daemon sends trigger n at the room instant epoch + n·period and a camera
+// exposes when its trigger reaches it, so the exposure stamp itself names the
+// instant: n = floor((t − epoch + early) / period). This holds whatever the
+// camera did with its other triggers (one folded into the next — Aravis' fake
+// camera keeps one pending trigger —, one ignored while busy, a reopen), which
+// is what shifts a count of frames for good (TriggerLedger's problem). A frame
+// gets id n only when
+//  - it was exposed in [instant − early, instant + tolerance·period]: before the
+//    instant only by the clocks' error (a trigger cannot be obeyed before it is
+//    sent), and not so long after it that it shows another moment than the
+//    other cameras' views of n (a trigger write delayed on a loaded host, a
+//    camera that queued the trigger while busy): those are dropped as late;
+//  - trigger n was sent to this camera before the frame arrived (a frame
+//    exposed without our trigger — another client's, a free-running camera —
+//    is dropped as mismatched);
+//  - its exposure precedes its arrival (up to `early`) and is at most the late
+//    limit older: a camera whose clock is not the room's fails this at once
+//    (counted as mismatched; the daemon logs it);
+//  - n is newer than the camera's last id (a stale or repeated frame).
+// Triggers passed over by an assigned id, unanswered past the late limit, or
+// pending when the camera is reopened are lost views.
+struct ExposureSlotOptions {
+  int64_t epoch_ns = 0;        // room instant of id 0 (the room clock, ns)
+  double period_ns = 4e7;      // trigger period (1 / room rate)
+  // Fraction of a period an exposure may follow its instant. 0.35 (14 ms at
+  // 25 Hz): the other cameras' views of the id were exposed within the same
+  // bound, so two views of one id are at most that far apart in time.
+  double tolerance = 0.35;
+  int64_t early_ns = 2'000'000;  // camera clock error allowed before the instant (PTP: < 1 µs)
+  int64_t late_ns = 1'000'000'000;  // exposure → arrival at most this (older frames are late)
+  size_t capacity = 256;       // pending triggers kept (oldest counted lost)
+  Status Validate() const;
+};
+
+class ExposureSlotter {
+ public:
+  explicit ExposureSlotter(ExposureSlotOptions options = {}) : options_(options) {}
+  // The room instant of id 0 (known once the trigger clock runs).
+  void SetEpoch(int64_t epoch_ns) { options_.epoch_ns = epoch_ns; }
+  // Trigger `frame_id` goes to the camera; `sent_ns` on the room clock, taken
+  // before the write (the frame may arrive before the write returns). A write
+  // that fails is not taken back: if the camera got it after all, its frame's
+  // exposure names its instant just as well.
+  void Sent(uint64_t frame_id, int64_t sent_ns);
+  // A frame exposed at `exposure_ns` (camera stamp) reached the host at
+  // `arrival_ns` (both on the room clock): its id, or nullopt (counted).
+  std::optional<uint64_t> Arrived(int64_t exposure_ns, int64_t arrival_ns);
+  // Camera reopened: its pending triggers went to the old session (lost). The
+  // last id stays: ids only go forward on the room clock.
+  void Reset();
+  // Triggers sent more than `age_ns` before `now_ns` (room clock) are lost.
+  uint64_t ExpireOlderThan(int64_t now_ns, int64_t age_ns);
+
+  size_t pending() const { return pending_.size(); }
+  const char* last_reason() const { return last_reason_; }
+  const SyncCounters& counters() const { return counters_; }
+  const ExposureSlotOptions& options() const { return options_; }
+
+ private:
+  struct Pending {
+    uint64_t frame_id;
+    int64_t sent_ns;
+  };
+  ExposureSlotOptions options_;
+  std::deque<Pending> pending_;  // ascending ids
+  std::optional<uint64_t> last_id_;
+  const char* last_reason_ = "";
+  SyncCounters counters_;
+};
+
 // Hardware trigger / free run: timestamp slots.
 struct SlotOptions {
   int64_t epoch_ns = 0;     // slot 0's centre on the shared clock

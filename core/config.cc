@@ -54,6 +54,10 @@ capture:
   # room's sequence (ids from its own start would begin again at 0, and the
   # recon sequencer would drop them as late).
   frame_id_origin: wall
+  # The simulated cameras stamp exposures on this host's clock, as PTP cameras
+  # in the room's time base do: frame ids come from the exposure stamps
+  # (the default for a room with a sim: section).
+  camera_clock: room
   # Green screen with shadows: chroma key and the statistical model together.
   background: {mode: combined}
 recon: {}

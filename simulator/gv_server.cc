@@ -169,39 +169,48 @@ void OnBufferFinalized(gpointer data, GObject*) {
   ctx->capacity = 0;
 }
 
-// The studio's clock for software triggers (ServeOptions::trigger_clock_hz):
-// a trigger at wall time t is room instant round((t − t0) · rate), t0 = the
-// first software trigger of the serve, shared by every camera. The capture
-// daemon fires trigger n on every camera at the same tick, a period apart, so
-// its writes reach the cameras within a small fraction of a period of
-// t0 + n / rate: each camera's frame for trigger n is instant n, whatever it
-// did before (a trigger it missed, a reopen during which it got none) — what a
-// real camera shows is the scene when its exposure started.
+// The studio's clock for software triggers (ServeOptions::trigger_clock_hz).
+// The room fires trigger n at wall time n / rate (the capture daemon's ticks:
+// the wall clock is what the room's hosts and PTP cameras share), and a camera
+// exposes when its trigger reaches it, so an exposure at wall time t belongs
+// to room instant floor((t + early) · rate) — early allows for a clock error
+// of a couple of milliseconds, as the daemon's exposure slots do
+// (capture/sync.h ExposureSlotter; the two cannot share code, so the rule is
+// written twice). The scene shown is that instant's, counted from the instant
+// of the serve's first software trigger. A camera that missed or folded a
+// trigger, or got none for a while, still shows — and is recorded under — the
+// instant it was exposed at, as a real camera would.
 class TriggerClock {
  public:
-  explicit TriggerClock(double rate_hz) : rate_hz_(rate_hz) {}
-  bool enabled() const { return rate_hz_ > 0; }
+  static constexpr int64_t kEarlyNs = 2'000'000;
+  explicit TriggerClock(double rate_hz)
+      : rate_hz_(rate_hz), period_ns_(rate_hz > 0 ? static_cast<int64_t>(1e9 / rate_hz) : 0) {}
+  bool enabled() const { return period_ns_ > 0; }
+  // Room instant of an exposure at wall time `wall_ns`.
+  int64_t InstantOf(int64_t wall_ns) const { return (wall_ns + kEarlyNs) / period_ns_; }
+  // Scene index of an exposure at `wall_ns` (the first call starts the clock).
   int64_t IndexOf(int64_t wall_ns) {
     std::lock_guard<std::mutex> lock(mu_);
     if (!started_) {
       started_ = true;
-      t0_ = wall_ns;
+      first_instant_ = InstantOf(wall_ns);
     }
-    return std::max<int64_t>(0, std::llround(static_cast<double>(wall_ns - t0_) * 1e-9 * rate_hz_));
+    return std::max<int64_t>(0, InstantOf(wall_ns) - first_instant_);
   }
   // The same without starting the clock (0 until it has started).
   int64_t Peek(int64_t wall_ns) {
     std::lock_guard<std::mutex> lock(mu_);
     if (!started_) return 0;
-    return std::max<int64_t>(0, std::llround(static_cast<double>(wall_ns - t0_) * 1e-9 * rate_hz_));
+    return std::max<int64_t>(0, InstantOf(wall_ns) - first_instant_);
   }
   double rate_hz() const { return rate_hz_; }
 
  private:
   const double rate_hz_;
+  const int64_t period_ns_;
   std::mutex mu_;
   bool started_ = false;
-  int64_t t0_ = 0;
+  int64_t first_instant_ = 0;
 };
 
 struct Shared {
@@ -380,7 +389,11 @@ class CameraServer {
         // only lets us see the frame being filled (its trigger poll later).
         trigger_ns = ctx->device ? ctx->device->answering_trigger_wall_ns() : 0;
         if (shared_.trigger_clock != nullptr && shared_.trigger_clock->enabled()) {
-          e.trigger_index = shared_.trigger_clock->IndexOf(trigger_ns != 0 ? trigger_ns : e.wall_ns);
+          // Exposure time: the command's arrival ("hullcast"), or now, the
+          // fill (Aravis' device: its trigger poll), as stamped below.
+          const int64_t exposed = trigger_ns != 0 ? trigger_ns : e.wall_ns;
+          e.trigger_index = shared_.trigger_clock->IndexOf(exposed);
+          e.room_instant = shared_.trigger_clock->InstantOf(exposed);
           ++software_count_;
         } else {
           e.trigger_index = software_count_++;
@@ -403,10 +416,13 @@ class CameraServer {
       ctx->dropping = e.dropped;
     }
     e.jitter_ns = shared_.plan.TimestampJitterNs(index_, e.trigger_index);
-    // The GVSP timestamp is the start of the exposure: for a software trigger
-    // on the "hullcast" device the command's arrival (a queued frame is sent
-    // late, but was exposed then), otherwise when the fake camera filled it.
-    const uint64_t ts = trigger_ns != 0 ? static_cast<uint64_t>(trigger_ns) : arv_buffer_get_timestamp(buffer);
+    // The GVSP timestamp is the start of the exposure, on this host's wall
+    // clock: the simulated cameras are PTP cameras whose grandmaster is this
+    // host (capture camera_clock: room). For a software trigger on the
+    // "hullcast" device it is the command's arrival (a queued frame is sent
+    // late, but was exposed then), otherwise when the fake camera filled it
+    // (Aravis' own stamp is not the wall clock in every 0.8 release).
+    const uint64_t ts = static_cast<uint64_t>(trigger_ns != 0 ? trigger_ns : e.wall_ns);
     e.timestamp_ns = static_cast<uint64_t>(static_cast<int64_t>(ts) + e.jitter_ns);
     if (e.timestamp_ns != arv_buffer_get_timestamp(buffer)) arv_buffer_set_timestamp(buffer, e.timestamp_ns);
 

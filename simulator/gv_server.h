@@ -4,9 +4,10 @@
 // ("HC-SIM-00"…). A receiver — the capture daemon, arv-viewer, arv-camera-test —
 // reaches it through exactly the GVCP/GVSP code path of a real camera. The
 // registers, GenICam XML and image fill are Aravis' ArvFakeCamera; the device on
-// the wire is Aravis' ArvGvFakeCamera by default (ServeOptions::device "aravis",
-// with the limits listed below) or ours ("hullcast", simulator/gv_device.h:
-// event-driven, a software trigger starts the exposure at once, no polling).
+// the wire is ours by default (ServeOptions::device "hullcast",
+// simulator/gv_device.h: event-driven, a software trigger starts the exposure
+// at once, no polling) or Aravis' ArvGvFakeCamera ("aravis", with the limits
+// listed below).
 //
 // What a camera shows: the fake camera calls our fill-pattern callback for every
 // frame it sends; the callback maps the trigger it answered to a scene frame
@@ -88,16 +89,17 @@ struct ServeOptions {
   // Studio sync generator on Line0: pulses per second (0 = off). Default: the
   // studio frame rate.
   double line0_rate_hz = 25.0;
-  // Who serves the registers on the wire: "aravis" (ArvGvFakeCamera's device
-  // thread, which polls its trigger on a time grid) or "hullcast"
-  // (simulator/gv_device.h, event-driven: a trigger is answered at once, no
-  // polling). "aravis" stays the default for now. The capture_sim test runs
-  // "hullcast": its exposure stamps (the trigger command's kernel receive
-  // time) let the capture daemon check each frame id against its trigger
-  // writes (capture/sync.h). (It once lost and mislabelled frames there: the
-  // daemon's ids were then the camera's frame count, which a reopen or an
-  // ignored trigger shifts, and every queued trigger got a frame however late.)
-  std::string device = "aravis";
+  // Who serves the registers on the wire: "hullcast" (simulator/gv_device.h,
+  // event-driven: a trigger is answered at once, no polling; the default) or
+  // "aravis" (ArvGvFakeCamera's device thread, which polls its trigger on a
+  // time grid and busy-waits the last part of each grid period: 8 of them
+  // cost the simulator most of a core). Both stamp exposures on this host's
+  // wall clock (the room clock: capture camera_clock room), so a receiver's
+  // frame ids hold whatever triggers a camera folds or misses. (The
+  // "hullcast" device was once said to lose and mislabel frames: the daemon's
+  // ids were then the camera's frame count, which a reopen or an ignored
+  // trigger shifts.)
+  std::string device = "hullcast";
   // "aravis" device only: how often it looks at its trigger register; the
   // latency of a software trigger is at most 1 / trigger_poll_hz (fake camera
   // default 25 Hz), and each look busy-polls up to 1 ms.
@@ -112,11 +114,13 @@ struct ServeOptions {
   // is. 0: the camera's own frame count (0, 1, 2, … over the serve) — right
   // for a client that waits for frame k before it fires trigger k + 1. > 0
   // (FromConfig: the studio frame rate, which is the capture daemon's trigger
-  // rate): the room instant of the trigger on a clock of this rate shared by
-  // all cameras, round((t − t0) · rate) with t0 the serve's first software
-  // trigger and t when the command arrived ("hullcast" device) or when the
-  // frame was filled ("aravis", up to one trigger poll and any starvation
-  // later). A camera that missed or folded a trigger, or got none for a while,
+  // rate): the room instant of the exposure on the wall-clock grid of this
+  // rate, floor(t · rate + 2 ms · rate) (TriggerEntry::room_instant; the
+  // capture daemon's ticks lie on the same grid), counted from the instant of
+  // the serve's first software trigger; t is when the command arrived
+  // ("hullcast" device) or when the frame was filled ("aravis", up to one
+  // trigger poll and any starvation later), and is also the frame's GVSP
+  // timestamp. A camera that missed or folded a trigger, or got none for a while,
   // then still shows — and is recorded under — the instant it was triggered
   // at, as a real camera would.
   double trigger_clock_hz = 0.0;

@@ -76,12 +76,12 @@ std::string TriggerRecord::ToJson(const TriggerEntry& e) {
                 "{\"camera\":%d,\"trigger_index\":%lld,\"source\":\"%s\",\"scene_frame\":%lld,"
                 "\"scene_time_s\":%.9g,\"frame_id\":%llu,\"timestamp_ns\":%llu,\"jitter_ns\":%lld,"
                 "\"generation\":%d,\"dropped\":%s,\"rendered\":%s,\"pixel_format\":%u,\"width\":%d,"
-                "\"height\":%d,\"wall_ns\":%lld}",
+                "\"height\":%d,\"wall_ns\":%lld,\"room_instant\":%lld}",
                 e.camera, static_cast<long long>(e.trigger_index), TriggerSourceName(e.source),
                 static_cast<long long>(e.scene_frame), e.scene_time_s, static_cast<unsigned long long>(e.frame_id),
                 static_cast<unsigned long long>(e.timestamp_ns), static_cast<long long>(e.jitter_ns), e.generation,
                 e.dropped ? "true" : "false", e.rendered ? "true" : "false", e.pixel_format, e.width, e.height,
-                static_cast<long long>(e.wall_ns));
+                static_cast<long long>(e.wall_ns), static_cast<long long>(e.room_instant));
   return buf;
 }
 

@@ -48,6 +48,11 @@ struct TriggerEntry {
   uint32_t pixel_format = 0;  // PFNC code
   int width = 0, height = 0;
   int64_t wall_ns = 0;        // when the camera filled the buffer
+  // Software trigger with ServeOptions::trigger_clock_hz > 0: the room instant
+  // the exposure belongs to on the room's wall-clock grid (instant n at
+  // n / rate, the capture daemon's ticks with frame_id_origin wall) — the frame
+  // id a receiver should give it; -1 otherwise.
+  int64_t room_instant = -1;
 };
 
 class TriggerRecord {

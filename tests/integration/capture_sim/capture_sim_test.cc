@@ -151,6 +151,10 @@ class CaptureSim : public ::testing::Test {
     o.background_dir = dir_.string();
     o.background.adaptation_rate = 0;  // the test compares against a fixed truth
     o.background.mode = BackgroundMode::kCombined;  // green stage: shadows on the key stay background
+    // As the studio runs it: ids are the room's wall-clock instants, taken from
+    // the exposure stamps of cameras on the room clock (capture/sync.h).
+    o.frame_id_origin = FrameIdOrigin::kWall;
+    o.camera_clock = CameraClock::kRoom;
     return o;
   }
 
@@ -183,11 +187,13 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   ASSERT_TRUE((*daemon)->Start().ok());
 
   std::map<uint64_t, std::map<std::string, v1::SilhouetteFrame>> by_id;
-  // Until every camera has published past trigger 300.
+  // Ids are wall-clock instants: the room's first is the least id published.
+  // Until every camera has published past the room's 300th trigger.
   std::map<std::string, uint64_t> newest;
+  uint64_t base = UINT64_MAX;
   auto min_newest = [&] {
     uint64_t m = newest.size() < static_cast<size_t>(kCameras) ? 0 : UINT64_MAX;
-    for (const auto& [id, n] : newest) m = std::min(m, n);
+    for (const auto& [id, n] : newest) m = std::min(m, n - base);
     return m;
   };
   uint64_t max_id = 0;
@@ -197,6 +203,7 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
     if (!m.ok()) continue;
     ASSERT_EQ(m->topic, m->message.camera_id());
     ASSERT_TRUE(proto::Validate(m->message).ok());
+    base = std::min<uint64_t>(base, m->message.frame_id());
     newest[m->topic] = std::max<uint64_t>(newest[m->topic], m->message.frame_id());
     max_id = std::max<uint64_t>(max_id, m->message.frame_id());
     auto [it, fresh] = by_id[m->message.frame_id()].emplace(m->topic, m->message);
@@ -204,7 +211,7 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   }
   (*daemon)->Stop();
   ASSERT_GE(min_newest(), static_cast<uint64_t>(kTriggers)) << "fewer than 300 frames from some camera in time";
-  std::printf("capture_sim: the room fired %llu triggers meanwhile\n", static_cast<unsigned long long>(max_id + 1));
+  std::printf("capture_sim: the room fired %llu triggers meanwhile\n", static_cast<unsigned long long>(max_id - base + 1));
 
   // Trigger record: per camera, GVSP timestamp → entry (each frame its own
   // exposure instant).
@@ -216,7 +223,11 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   double iou_sum = 0;
   int iou_n = 0;
   double iou_min = 1;
-  for (uint64_t id = 0; id < static_cast<uint64_t>(kTriggers); ++id) {
+  // The scene the simulator showed for a view, minus its id: one constant for
+  // the whole room (the simulator counts scene frames from its first trigger,
+  // the daemon ids from the wall clock's origin).
+  std::set<int64_t> scene_minus_id;
+  for (uint64_t id = base; id < base + static_cast<uint64_t>(kTriggers); ++id) {
     auto it = by_id.find(id);
     const size_t n = it == by_id.end() ? 0 : it->second.size();
     (n == kCameras ? complete : partial)++;
@@ -224,17 +235,19 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
     for (const auto& [cam_id, f] : it->second) {
       ++views;
       const int c = static_cast<int>(f.camera_index());
-      // The view (found by its GVSP timestamp) answered the trigger its id
-      // names: the record's trigger index of that frame is the id.
+      // The view (found by its GVSP timestamp) was exposed at the room
+      // instant its id names, as the simulator recorded it.
       auto e = record[c].find(f.exposure_camera_ns());
-      if (e == record[c].end() || e->second.dropped || e->second.trigger_index != static_cast<int64_t>(id)) {
+      if (e == record[c].end() || e->second.dropped || e->second.room_instant != static_cast<int64_t>(id)) {
         if (wrong++ < 5) {
           std::printf("wrong: camera %d id %llu: %s\n", c, static_cast<unsigned long long>(id),
                       e == record[c].end() ? "no frame with the view's timestamp in the record"
-                                           : ("the frame answered trigger " + std::to_string(e->second.trigger_index)).c_str());
+                                           : ("the frame was exposed at room instant " +
+                                              std::to_string(e->second.room_instant)).c_str());
         }
         continue;
       }
+      scene_minus_id.insert(e->second.scene_frame - static_cast<int64_t>(id));
       if (id % 5 == 0) {
         cv::Mat truth;
         ASSERT_TRUE(studio_->RenderMask(e->second.scene_frame, c, &truth).ok());
@@ -258,11 +271,12 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
               complete, partial, views, expected, 100 * dropped, wrong, iou_sum / std::max(iou_n, 1), iou_min, iou_n);
   for (const auto& h : (*daemon)->Health()) {
     std::printf("  %s: published %llu, lost %llu, mismatched %llu, late %llu, late triggers %llu, lockstep %llu, "
-                "failures %llu, last error '%s'\n",
+                "stale %llu, skipped %llu, failures %llu, last error '%s'\n",
                 h.id.c_str(), static_cast<unsigned long long>(h.published), static_cast<unsigned long long>(h.lost),
                 static_cast<unsigned long long>(h.mismatched), static_cast<unsigned long long>(h.late),
                 static_cast<unsigned long long>(h.late_triggers),
-                static_cast<unsigned long long>(h.lockstep_skips), static_cast<unsigned long long>(h.failures),
+                static_cast<unsigned long long>(h.lockstep_skips), static_cast<unsigned long long>(h.stale),
+                static_cast<unsigned long long>(h.skipped), static_cast<unsigned long long>(h.failures),
                 h.last_error.c_str());
   }
   // Frames the cameras produced for ids 0..299 (sent, not lost on purpose): a
@@ -275,12 +289,16 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   // host keeps up.
   int produced = 0;
   for (int c = 0; c < kCameras; ++c) {
-    for (const auto& [ts, e] : record[c]) produced += !e.dropped && e.trigger_index >= 0 && e.trigger_index < kTriggers;
+    for (const auto& [ts, e] : record[c]) {
+      produced += !e.dropped && e.room_instant >= static_cast<int64_t>(base) &&
+                  e.room_instant < static_cast<int64_t>(base) + kTriggers;
+    }
   }
   const double kept = produced == 0 ? 0.0 : static_cast<double>(views) / produced;
   std::printf("capture_sim: the cameras produced %d of the %d views; %d published (%.1f %%)\n", produced, expected, views,
               100 * kept);
   EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(scene_minus_id.size(), 1u) << "views of one id show different scene frames";
   EXPECT_EQ(complete + partial, kTriggers);
   // Completeness. On an idle host nearly every view is kept (≤ 1 % dropped
   // before the time checks, ~1.5 % now: the anchor and the offset-learning

@@ -149,20 +149,21 @@ namespace {
 
 TEST(ServeOptions, DeviceIsAravisOrHullcast) {
   ServeOptions o;
-  EXPECT_EQ(o.device, "aravis");
-  o.device = "hullcast";
+  EXPECT_EQ(o.device, "hullcast");  // event-driven: no busy trigger poll (gv_device.h)
+  EXPECT_TRUE(o.Validate(8).ok());
+  o.device = "aravis";
   EXPECT_TRUE(o.Validate(8).ok());
   o.device = "gige";
   EXPECT_THAT(o.Validate().message(), HasSubstr("serve.device"));
   YAML::Node root = YAML::Load(DefaultStudioYaml());
-  root["sim"]["serve"]["device"] = "hullcast";
+  root["sim"]["serve"]["device"] = "aravis";
   YAML::Emitter e;
   e << root;
   auto parsed = ParseStudioConfig(e.c_str(), "room.yaml");
   ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
   auto from = ServeOptions::FromConfig(*parsed);
   ASSERT_TRUE(from.ok()) << from.status().ToString();
-  EXPECT_EQ(from->device, "hullcast");
+  EXPECT_EQ(from->device, "aravis");
 }
 
 }  // namespace
