@@ -1,5 +1,7 @@
 #include "capture/capture_daemon.h"
 
+#include <pthread.h>
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -853,8 +855,17 @@ Status CaptureDaemon::Start() {
   d.started = true;
   for (auto& c : d.cameras) {
     CameraState* cs = c.get();
-    cs->pipeline_thread = std::thread([&d, cs] { d.PipelineLoop(*cs); });
-    if (d.options.trigger == TriggerMode::kSoftware) cs->trigger_thread = std::thread([&d, cs] { d.TriggerLoop(*cs); });
+    // Named, so per-thread CPU (latency bench, top -H) tells the stages apart.
+    cs->pipeline_thread = std::thread([&d, cs] {
+      pthread_setname_np(pthread_self(), "cap-pipeline");
+      d.PipelineLoop(*cs);
+    });
+    if (d.options.trigger == TriggerMode::kSoftware) {
+      cs->trigger_thread = std::thread([&d, cs] {
+        pthread_setname_np(pthread_self(), "cap-trigger");
+        d.TriggerLoop(*cs);
+      });
+    }
   }
   if (d.options.trigger == TriggerMode::kSoftware) {
     d.clock_thread = std::thread([&d] {

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <pthread.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -121,8 +122,15 @@ Result<std::unique_ptr<GvDevice>> GvDevice::Start(const std::string& address, co
   arv_fake_camera_set_inet_address(d->fake_, inet);  // the discovery data's current IP
   g_object_unref(inet);
   GvDevice* raw = d.get();
-  d->thread_ = std::thread([raw] { raw->Loop(); });
-  d->stream_thread_ = std::thread([raw] { raw->StreamLoop(); });
+  // Named, so per-thread CPU (latency bench, top -H) tells GVCP from GVSP.
+  d->thread_ = std::thread([raw] {
+    pthread_setname_np(pthread_self(), "gv-gvcp");
+    raw->Loop();
+  });
+  d->stream_thread_ = std::thread([raw] {
+    pthread_setname_np(pthread_self(), "gv-stream");
+    raw->StreamLoop();
+  });
   return d;
 }
 

@@ -1,5 +1,7 @@
 #include "simulator/gv_server.h"
 
+#include <pthread.h>
+
 #include <arpa/inet.h>
 #include <ifaddrs.h>
 #include <netinet/in.h>
@@ -65,7 +67,12 @@ class Prefetcher {
  public:
   Prefetcher(const GvFrameSource& source, int camera, bool enabled)
       : source_(source), camera_(camera), enabled_(enabled) {
-    if (enabled_) thread_ = std::thread([this] { Loop(); });
+    if (enabled_) {
+      thread_ = std::thread([this] {
+        pthread_setname_np(pthread_self(), "sim-prefetch");
+        Loop();
+      });
+    }
   }
   ~Prefetcher() {
     {
