@@ -1,5 +1,7 @@
 #include "capture/aravis_camera.h"
 
+#include <algorithm>
+
 #include <arv.h>
 
 #include <cmath>
@@ -218,6 +220,15 @@ Status AravisCamera::Configure(const CameraSettings& settings) {
   const guint payload = arv_camera_get_payload(camera_, &err);
   HC_RETURN_IF_ERROR(check("payload"));
   if (payload == 0) return Fail(InvalidArgumentError(Describe() + ": zero payload"));
+  if (gv) {
+    // A receive buffer of a few frames: Aravis' default (AUTO) is one
+    // payload, so a frame whose packets arrive while the stream thread waits
+    // for a core overflows it and comes out incomplete (loopback and a busy
+    // host: every packet arrives at once). The kernel caps it at
+    // net.core.rmem_max (GigE Vision hosts raise that, 4 MiB here).
+    const gint bytes = static_cast<gint>(std::clamp<guint64>(4ull * payload, 1u << 20, 8u << 20));
+    g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size", bytes, nullptr);
+  }
   for (int i = 0; i < settings.buffers; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload, nullptr));
   return Status::Ok();
 }

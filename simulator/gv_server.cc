@@ -61,20 +61,27 @@ std::string Ipv4String(in_addr a) {
   return buf;
 }
 
-// One frame rendered ahead per camera: after trigger n the next request is n + 1,
-// so the renderer works while the receiver handles frame n.
-class Prefetcher {
+// The rendered views of the room, shared by every camera's device thread.
+// Each (scene frame, camera) is rendered once: by the prefetch thread, which
+// renders the next instant's views of every camera while the receivers handle
+// this one, or by the device thread that needs a view nobody has started (it
+// waits for one being rendered). Per-camera prefetching guessed each camera's
+// next frame on its own: a camera that had ignored a trigger (busy on a
+// loaded host) asked for another frame than the guess and rendered it on its
+// device thread, beside the wasted prefetch — more load, more ignored
+// triggers. Here every camera triggered at instant n shares n's render, so
+// only instants no camera takes are rendered in vain.
+class ViewCache {
  public:
-  Prefetcher(const GvFrameSource& source, int camera, bool enabled)
-      : source_(source), camera_(camera), enabled_(enabled) {
-    if (enabled_) {
+  ViewCache(const GvFrameSource& source, bool prefetch) : source_(source), prefetch_(prefetch) {
+    if (prefetch_) {
       thread_ = std::thread([this] {
         pthread_setname_np(pthread_self(), "sim-prefetch");
         Loop();
       });
     }
   }
-  ~Prefetcher() {
+  ~ViewCache() {
     {
       std::lock_guard<std::mutex> lock(mu_);
       stop_ = true;
@@ -83,68 +90,122 @@ class Prefetcher {
     if (thread_.joinable()) thread_.join();
   }
 
+  // The image of `frame` for `camera` (shared, read-only pixels): rendered,
+  // being rendered (waits for it), or rendered now by the caller.
+  Status Get(int64_t frame, int camera, cv::Mat* rgb) {
+    const auto c = static_cast<size_t>(camera);
+    std::unique_lock<std::mutex> lock(mu_);
+    bool waited = false;
+    while (!stop_) {
+      View& v = EntryOf(frame).views[c];
+      if (v.state == kReady) {
+        hits_ += waited ? 0 : 1;
+        *rgb = v.rgb;
+        return v.status;
+      }
+      if (v.state == kNone) break;  // nobody renders it (or it was evicted meanwhile): this thread does
+      waited = true;
+      cv_.wait(lock, [&] { return stop_ || EntryOf(frame).views[c].state != kRendering; });
+    }
+    if (stop_) return UnavailableError("view cache stopped");
+    EntryOf(frame).views[c].state = kRendering;
+    lock.unlock();
+    cv::Mat out;
+    Status s = source_.RenderRgb(frame, camera, &out);
+    lock.lock();
+    View& v = EntryOf(frame).views[c];  // the map may have changed meanwhile
+    v.rgb = out;
+    v.status = s;
+    v.state = kReady;
+    cv_.notify_all();
+    *rgb = out;
+    return s;
+  }
+
+  // Renders every camera's view of `frame` ahead (the newest request wins).
   void Request(int64_t frame) {
-    if (!enabled_) return;
+    if (!prefetch_) return;
     {
       std::lock_guard<std::mutex> lock(mu_);
+      if (frame <= requested_) return;
       requested_ = frame;
     }
     cv_.notify_all();
   }
 
-  // The image of `frame`: the prefetched one when it is (being) rendered, else rendered now.
-  Status Get(int64_t frame, cv::Mat* rgb) {
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      if (slot_frame_ == frame) {
-        cv_.wait(lock, [&] { return slot_ready_ || stop_; });
-        if (slot_ready_) {
-          Status s = slot_status_;
-          *rgb = std::move(slot_rgb_);
-          slot_frame_ = -1;
-          slot_ready_ = false;
-          ++hits_;
-          return s;
-        }
-      }
-    }
-    return source_.RenderRgb(frame, camera_, rgb);
+  uint64_t hits() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return hits_;
   }
 
  private:
+  enum State { kNone, kRendering, kReady };
+  struct View {
+    State state = kNone;
+    cv::Mat rgb;
+    Status status;
+  };
+  struct Entry {
+    std::vector<View> views;
+  };
+  static constexpr size_t kKept = 6;  // frames kept: a slow camera may still want a recent one
+
+  Entry& EntryOf(int64_t frame) {
+    auto it = cache_.find(frame);
+    if (it == cache_.end()) {
+      it = cache_.emplace(frame, Entry{std::vector<View>(static_cast<size_t>(source_.num_cameras()))}).first;
+      // Evict the oldest finished frames beyond kKept (never one being rendered).
+      while (cache_.size() > kKept) {
+        auto oldest = cache_.begin();
+        if (oldest->first == frame) break;
+        bool busy = false;
+        for (const View& v : oldest->second.views) busy = busy || v.state == kRendering;
+        if (busy) break;
+        cache_.erase(oldest);
+      }
+    }
+    return it->second;
+  }
+
   void Loop() {
     std::unique_lock<std::mutex> lock(mu_);
     while (true) {
-      cv_.wait(lock, [&] { return stop_ || (requested_ >= 0 && requested_ != slot_frame_); });
+      int camera = -1;
+      int64_t frame = -1;
+      cv_.wait(lock, [&] {
+        if (stop_) return true;
+        if (requested_ < 0) return false;
+        Entry& e = EntryOf(requested_);
+        for (size_t c = 0; c < e.views.size(); ++c) {
+          if (e.views[c].state == kNone) {
+            camera = static_cast<int>(c);
+            frame = requested_;
+            return true;
+          }
+        }
+        return false;
+      });
       if (stop_) return;
-      const int64_t f = requested_;
-      slot_frame_ = f;
-      slot_ready_ = false;
+      EntryOf(frame).views[static_cast<size_t>(camera)].state = kRendering;
       lock.unlock();
-      cv::Mat rgb;
-      Status s = source_.RenderRgb(f, camera_, &rgb);
+      cv::Mat out;
+      Status s = source_.RenderRgb(frame, camera, &out);
       lock.lock();
-      if (slot_frame_ == f) {
-        slot_rgb_ = std::move(rgb);
-        slot_status_ = s;
-        slot_ready_ = true;
-        cv_.notify_all();
-      }
-      if (requested_ == f) requested_ = -1;
+      View& v = EntryOf(frame).views[static_cast<size_t>(camera)];
+      v.rgb = out;
+      v.status = s;
+      v.state = kReady;
+      cv_.notify_all();
     }
   }
 
   const GvFrameSource& source_;
-  const int camera_;
-  const bool enabled_;
+  const bool prefetch_;
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;
   int64_t requested_ = -1;
-  int64_t slot_frame_ = -1;
-  bool slot_ready_ = false;
-  Status slot_status_;
-  cv::Mat slot_rgb_;
+  std::map<int64_t, Entry> cache_;
   uint64_t hits_ = 0;
   std::thread thread_;
 };
@@ -226,13 +287,14 @@ struct Shared {
   FaultPlan plan;
   TriggerRecord* record = nullptr;
   TriggerClock* trigger_clock = nullptr;
+  ViewCache* views = nullptr;
 };
 
 class CameraServer {
  public:
   CameraServer(int index, GvCameraSpec spec, const Shared& shared)
       : index_(index), spec_(std::move(spec)), shared_(shared),
-        prefetch_(*shared.source, index, shared.options->prefetch) {}
+        views_(*shared.views) {}
   ~CameraServer() { Destroy(nullptr); }
 
   const GvCameraSpec& spec() const { return spec_; }
@@ -448,7 +510,7 @@ class CameraServer {
         s = InvalidArgumentError("pixel format 0x" + std::to_string(e.pixel_format) + " is not served");
       } else {
         cv::Mat rgb;
-        s = prefetch_.Get(e.scene_frame, &rgb);
+        s = views_.Get(e.scene_frame, index_, &rgb);
         if (s.ok()) {
           s = ConvertRgbToGv(rgb, static_cast<GvPixelFormat>(e.pixel_format), arv_buffer_get_image_x(buffer),
                              arv_buffer_get_image_y(buffer), e.width, e.height, data, ctx->capacity);
@@ -470,7 +532,7 @@ class CameraServer {
       const int64_t at = waiting != 0 ? waiting : WallNanos() + static_cast<int64_t>(0.5e9 / shared_.trigger_clock->rate_hz());
       next = std::max(next, shared_.options->first_frame + shared_.trigger_clock->Peek(at));
     }
-    prefetch_.Request(next);
+    views_.Request(next);
     frames_.fetch_add(1);
     if (e.dropped) dropped_.fetch_add(1);
     shared_.record->Add(e);
@@ -486,7 +548,7 @@ class CameraServer {
   const int index_;
   const GvCameraSpec spec_;
   const Shared& shared_;
-  Prefetcher prefetch_;
+  ViewCache& views_;
 
   mutable std::mutex device_mu_;  // ctx_ (device lifetime); order: device_mu_ before line0_mu_
   std::unique_ptr<DeviceContext> ctx_;
@@ -689,6 +751,7 @@ struct GvServer::Impl {
   Shared shared;
   std::unique_ptr<TriggerRecord> record;
   std::unique_ptr<TriggerClock> trigger_clock;
+  std::unique_ptr<ViewCache> views;  // before cameras: outlives their device threads
   std::vector<GvCameraSpec> specs;
   std::vector<std::unique_ptr<CameraServer>> cameras;
   std::string config_path;
@@ -772,6 +835,8 @@ Result<std::unique_ptr<GvServer>> GvServer::Start(const GvFrameSource& source, c
   impl->shared.record = impl->record.get();
   impl->trigger_clock = std::make_unique<TriggerClock>(options.trigger_clock_hz);
   impl->shared.trigger_clock = impl->trigger_clock.get();
+  impl->views = std::make_unique<ViewCache>(source, options.prefetch);
+  impl->shared.views = impl->views.get();
   if (!options.trigger_log.empty()) HC_RETURN_IF_ERROR(impl->record->OpenLog(options.trigger_log));
 
   HC_ASSIGN_OR_RETURN(in_addr first, ParseIpv4(options.first_address, "serve.first_address"));

@@ -5,6 +5,8 @@
 // both use it.
 #pragma once
 
+#include <algorithm>
+
 #include <arv.h>
 
 #include <cstdint>
@@ -149,6 +151,13 @@ class GvClient {
     if (stream_ == nullptr) return check("create stream");
     const guint payload = arv_camera_get_payload(cam_, &err);
     HC_RETURN_IF_ERROR(check("payload"));
+    // Receive buffer of a few frames, as the capture daemon sets it
+    // (capture/aravis_camera.cc): one payload (Aravis' AUTO) overflows on a
+    // busy host and frames come out incomplete.
+    if (ARV_IS_GV_STREAM(stream_)) {
+      g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
+                   static_cast<gint>(std::max<guint>(4 * payload, 1u << 20)), nullptr);
+    }
     for (int i = 0; i < config.buffers; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload, nullptr));
     arv_camera_start_acquisition(cam_, &err);
     return check("start acquisition");
