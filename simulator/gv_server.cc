@@ -73,9 +73,12 @@ std::string Ipv4String(in_addr a) {
 // only instants no camera takes are rendered in vain.
 class ViewCache {
  public:
+  // One prefetch thread per camera, as many views as an instant has: they
+  // render one instant's views side by side (and a loaded host gives the
+  // renderer a share per runnable thread).
   ViewCache(const GvFrameSource& source, bool prefetch) : source_(source), prefetch_(prefetch) {
-    if (prefetch_) {
-      thread_ = std::thread([this] {
+    for (int i = 0; prefetch_ && i < source_.num_cameras(); ++i) {
+      threads_.emplace_back([this] {
         pthread_setname_np(pthread_self(), "sim-prefetch");
         Loop();
       });
@@ -87,7 +90,7 @@ class ViewCache {
       stop_ = true;
     }
     cv_.notify_all();
-    if (thread_.joinable()) thread_.join();
+    for (auto& t : threads_) t.join();
   }
 
   // The image of `frame` for `camera` (shared, read-only pixels): rendered,
@@ -207,7 +210,7 @@ class ViewCache {
   int64_t requested_ = -1;
   std::map<int64_t, Entry> cache_;
   uint64_t hits_ = 0;
-  std::thread thread_;
+  std::vector<std::thread> threads_;
 };
 
 class CameraServer;

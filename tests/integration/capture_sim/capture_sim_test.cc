@@ -279,14 +279,13 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
                 static_cast<unsigned long long>(h.skipped), static_cast<unsigned long long>(h.failures),
                 h.last_error.c_str());
   }
-  // Frames the cameras produced for ids 0..299 (sent, not lost on purpose): a
-  // simulated camera that is starved ignores triggers (overtrigger, as a real
-  // one busy with its previous frame), and a trigger thread that is starved
-  // does not send a trigger it is late for; those views never existed. Of the
-  // frames that did, the daemon drops the ones whose id is uncertain: after
-  // each ignored trigger one (count and time disagree: re-anchor), and the
-  // first two of each session (anchor, clock offset), a few in all when the
-  // host keeps up.
+  // Frames the cameras produced for the room's first 300 instants (not lost on
+  // purpose): a simulated camera that is starved ignores triggers
+  // (overtrigger, as a real one busy with its previous frame), and a trigger
+  // thread that is starved does not send a trigger it is late for; those
+  // views never existed. Of the frames that did, the daemon drops only those
+  // exposed more than 0.35 period after their instant (late) and those older
+  // than the late limit: the exposure stamp names every other frame's instant.
   int produced = 0;
   for (int c = 0; c < kCameras; ++c) {
     for (const auto& [ts, e] : record[c]) {
@@ -300,32 +299,31 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
   EXPECT_EQ(wrong, 0);
   EXPECT_EQ(scene_minus_id.size(), 1u) << "views of one id show different scene frames";
   EXPECT_EQ(complete + partial, kTriggers);
-  // Completeness. On an idle host nearly every view is kept (≤ 1 % dropped
-  // before the time checks, ~1.5 % now: the anchor and the offset-learning
-  // frame of each camera are never published). This test also runs beside the
-  // rest of the suite on 2 loaded cores, where the simulator cannot render 8
-  // views every 40 ms and its cameras ignore triggers: what the daemon is
-  // answerable for is keeping most of what the cameras produced, and a room
-  // that stays usable.
-  // Measured on this 2-core machine at load 10–25 (other builds beside it,
-  // plus two busy loops): the cameras produced 22–55 % of the views, the
-  // daemon kept 90–97 % of those, 0 wrong ids in every run. The room-level
-  // bound only catches a room that stopped working; the daemon's share is
-  // the one it answers for.
+  // Completeness. This test also runs beside the rest of the suite on 2
+  // loaded cores, where the simulator cannot render 8 views every 40 ms and
+  // its cameras ignore triggers: what the daemon is answerable for is keeping
+  // most of what the cameras produced, and a room that stays usable. Measured
+  // on this 2-core machine at load 12–16 (other engineers' builds and tests
+  // beside it), 2026-12-15: the cameras produced 39 % of the views with a
+  // render per camera, 80–94 % with the shared view cache (gv_server.cc); the
+  // daemon kept 96–99.6 % of those, 0 wrong ids in every run. The room-level
+  // bound only catches a room that stopped working; the daemon's share is the
+  // one it answers for.
   EXPECT_GE(kept, 0.85) << "the daemon dropped more than 15 % of the views the cameras produced";
   EXPECT_LE(dropped, 0.9) << "fewer than 10 % of the views of the room";
   ASSERT_GT(iou_n, 0);
   EXPECT_GE(iou_sum / iou_n, 0.97);
 }
 
-// Acceptance 2: camera 2 stops answering for 5 s (link outage from the fault
-// plan). Health says it is down within 1 s of the last frame; the other cameras
-// keep publishing at the room rate meanwhile; frames from camera 2 come back.
+// Acceptance 2: camera 2 stops answering for 5 s (a link outage). Health says
+// it is down within 1 s of the last frame; the other cameras keep publishing
+// at the room rate meanwhile; frames from camera 2 come back. The test takes
+// the camera down itself once every camera is publishing (an outage scheduled
+// from the serve's start fell before the daemon ran when the backgrounds took
+// long to learn on a loaded host: the camera was then never up to go down).
 TEST_F(CaptureSim, CameraAwayFiveSecondsIsDownWithinOneSecondOthersKeepRate) {
   constexpr int kCameras = 4;
-  sim::FaultOptions faults;
-  faults.outages = {{2, 4.0, 5.0, sim::OutageMode::kLink}};
-  Serve(kCameras, 30, faults);
+  Serve(kCameras, 30);
   ASSERT_NE(server_, nullptr);
   LearnBackgrounds(Options().background);
   auto daemon = CaptureDaemon::Create(Config(), "", Options());
@@ -349,12 +347,23 @@ TEST_F(CaptureSim, CameraAwayFiveSecondsIsDownWithinOneSecondOthersKeepRate) {
         if (reported_down_ns == 0) last_frame_away_ns = now;
       }
     }
-    if (!server_->IsUp(2) && went_down_ns == 0) went_down_ns = now;
+    if (went_down_ns == 0) {
+      bool all = arrivals.size() == static_cast<size_t>(kCameras);
+      for (const auto& [id, v] : arrivals) all = all && v.size() >= 50;
+      if (all) {
+        ASSERT_TRUE(server_->TakeDown(2, sim::OutageMode::kLink).ok());
+        went_down_ns = now;
+      }
+    } else if (!server_->IsUp(2) && now - went_down_ns >= 5'000'000'000) {
+      ASSERT_TRUE(server_->BringUp(2).ok());
+    }
     while (true) {
       auto h = transport::ReceiveMessage<v1::Health>(*health, 0ms);
       if (!h.ok()) break;
       for (const auto& c : h->message.cameras()) {
-        if (c.id() == away && !c.up() && reported_down_ns == 0 && last_frame_away_ns != 0) reported_down_ns = now;
+        if (c.id() == away && !c.up() && reported_down_ns == 0 && went_down_ns != 0 && last_frame_away_ns != 0) {
+          reported_down_ns = now;
+        }
       }
     }
     if (back_ns != 0 && arrivals[away].size() > 0 && now - back_ns > 1'000'000'000) break;
