@@ -9,10 +9,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cerrno>
 #include <cstring>
-#include <thread>
 #include <vector>
 
 #include <arv.h>
@@ -21,9 +19,6 @@
 #include "core/log.h"
 
 namespace hullcast::sim {
-
-// Bytes between two pauses of the line-rate pacing (SendFrame).
-constexpr size_t kPaceChunk = 64 * 1024;
 namespace {
 
 // GigE Vision 2.0: GVCP (§15–16) and GVSP (§24–25).
@@ -491,23 +486,10 @@ void GvDevice::SendFrame() {
   Put32(d + 28, static_cast<uint32_t>(y));
   uint32_t packet_id = 0;
   send(kGvspLeader, packet_id++, 36);
-  // Paced at GigE line rate (125 MB/s), as a real camera's packets leave it:
-  // on loopback a whole frame sent at once (a 320x240 RGB8 frame is 230 KB)
-  // overflows the receiver's socket buffer (net.core.rmem_max, 208 KiB by
-  // default) whenever its stream thread is not scheduled at once, and the
-  // frame arrives incomplete (Aravis status CLEARED / MISSING_PACKETS).
-  const auto paced_from = std::chrono::steady_clock::now();
-  size_t sent_bytes = 0, since_pause = 0;
   for (size_t offset = 0; offset < payload_ && image != nullptr; offset += block) {
     const size_t n = std::min(block, payload_ - offset);
     std::memcpy(d, image + offset, n);
     send(kGvspPayload, packet_id++, n);
-    sent_bytes += n;
-    since_pause += n;
-    if (since_pause >= kPaceChunk) {
-      since_pause = 0;
-      std::this_thread::sleep_until(paced_from + std::chrono::nanoseconds(sent_bytes * 8));  // 8 ns per byte = 1 Gbit/s
-    }
   }
   // Trailer: payload type, size y.
   Put32(d, kGvspPayloadImage);
