@@ -98,7 +98,9 @@ struct ServeOptions {
   // frame ids hold whatever triggers a camera folds or misses. (The
   // "hullcast" device was once said to lose and mislabel frames: the daemon's
   // ids were then the camera's frame count, which a reopen or an ignored
-  // trigger shifts.)
+  // trigger shifts, and receivers kept Aravis' one-payload socket buffer,
+  // which a whole frame sent at once overflows when the receiving thread
+  // waits for a core: capture/aravis_camera.cc now asks for four payloads.)
   std::string device = "hullcast";
   // "aravis" device only: how often it looks at its trigger register; the
   // latency of a software trigger is at most 1 / trigger_poll_hz (fake camera

@@ -293,9 +293,15 @@ TEST_F(CaptureSim, EightCamerasThreeHundredTriggersRightIdsAndMasks) {
                   e.room_instant < static_cast<int64_t>(base) + kTriggers;
     }
   }
-  const double kept = produced == 0 ? 0.0 : static_cast<double>(views) / produced;
-  std::printf("capture_sim: the cameras produced %d of the %d views; %d published (%.1f %%)\n", produced, expected, views,
-              100 * kept);
+  // Frames the daemon passed over in a receive queue to take a newer one (a
+  // pipeline that fell behind: live views are wanted, not a backlog) are a
+  // latency choice, not an id it was unsure of: counted apart.
+  uint64_t skipped = 0;
+  for (const auto& h : (*daemon)->Health()) skipped += h.skipped;
+  const double kept = produced <= static_cast<int>(skipped) ? 0.0 : static_cast<double>(views) / (produced - skipped);
+  std::printf("capture_sim: the cameras produced %d of the %d views; %llu passed over for newer ones; %d published "
+              "(%.1f %% of the rest)\n",
+              produced, expected, static_cast<unsigned long long>(skipped), views, 100 * kept);
   EXPECT_EQ(wrong, 0);
   EXPECT_EQ(scene_minus_id.size(), 1u) << "views of one id show different scene frames";
   EXPECT_EQ(complete + partial, kTriggers);

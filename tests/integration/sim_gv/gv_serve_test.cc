@@ -105,10 +105,10 @@ TEST_F(GvServeTest, RegionIsCutFromTheRender) {
 TEST_F(GvServeTest, Line0PulsesTriggerEveryCameraAtTheSameInstant) {
   ServeOptions options;
   options.line0_rate_hz = 20;
-  // Aravis' device, as this test was written for (its trigger-poll grid bounds
-  // the skew below). The "hullcast" device's Line0 emulation now and then hands
-  // the receiver a buffer in status CLEARED (seen 2 runs of 3 on 2026-12-15,
-  // open: simulator/gv_device.cc).
+  // Aravis' device, as this test was written for: its trigger-poll grid
+  // bounds the skew asserted below. (Buffers in status CLEARED seen here on a
+  // loaded host on 2026-12-15 came with both devices, from the test client's
+  // one-payload socket buffer, since raised: gv_test_client.h.)
   options.device = "aravis";
   auto server = Serve(2, options);
   ASSERT_NE(server, nullptr);
