@@ -21,6 +21,10 @@ Status ContourOptions::Validate() const {
   if (threshold < 0 || threshold > 254) return InvalidArgumentError("threshold must be in [0, 254]");
   if (!(outward_offset_px >= 0.0 && outward_offset_px < 0.5))
     return InvalidArgumentError("outward_offset_px must be in [0, 0.5)");
+  if (!(simplify_inward_px >= 0.0) || !std::isfinite(simplify_inward_px))
+    return InvalidArgumentError("simplify_inward_px must be finite and >= 0");
+  if (!(background_margin_px >= 0.0 && background_margin_px < 0.5))
+    return InvalidArgumentError("background_margin_px must be in [0, 0.5)");
   return Status::Ok();
 }
 
@@ -32,6 +36,9 @@ constexpr int kDy[4] = {0, 1, 0, -1};
 
 struct RawLoop {
   std::vector<Eigen::Vector2d> points;  // crack midpoints, original pixel coordinates
+  // Centre of the background pixel across each crack (NaN for cracks on the
+  // image border, whose background pixel lies outside the image).
+  std::vector<Eigen::Vector2d> background;
   double crack_area = 0.0;              // signed area of the crack polygon (pixels)
   int left_pixel = 0;                   // padded index of a foreground pixel on its left
 };
@@ -112,6 +119,7 @@ std::vector<RawLoop> TraceCracks(const Padded& img, double offset) {
           const bool on_border = bx == 0 || by == 0 || bx == w - 1 || by == h - 1;
           const double o = on_border ? 0.0 : offset;
           loop.points.emplace_back(cx + 0.5 * kDx[d] - 1.5 + o * kDy[d], cy + 0.5 * kDy[d] - 1.5 - o * kDx[d]);
+          loop.background.push_back(on_border ? Eigen::Vector2d(NAN, NAN) : Eigen::Vector2d(bx - 1.0, by - 1.0));
           loop.crack_area += 0.5 * (double(cx) * ey - double(ex) * cy);
           // 8-connected foreground: turn right into a diagonal foreground pixel,
           // else go straight, else turn left.
@@ -148,8 +156,15 @@ double PointSegmentDistance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
 // point of the chain (the point on its right: the polygon loses area there)
 // and at most `tol_out` outside one (the point on its left). Iterative to bound
 // the stack on long contours.
+//
+// With `background` (one entry per point, NaN where none), a chord must also
+// leave the centre of the background pixel across each crack it replaces at
+// least `bg_margin` outside (on its right): so the simplified polygon still
+// rasterises to the mask at pixel centres however far out the tolerance lets
+// it reach.
 void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol_in, double tol_out,
-                    std::vector<uint8_t>& keep) {
+                    std::vector<uint8_t>& keep, const std::vector<Eigen::Vector2d>* background = nullptr,
+                    double bg_margin = 0.0) {
   const size_t n = pts.size();
   std::vector<std::pair<size_t, size_t>> stack{{first, last}};
   while (!stack.empty()) {
@@ -170,7 +185,16 @@ void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol_in, d
       const double side = ab.x() * ap.y() - ab.y() * ap.x();
       double dist = std::sqrt(PointSegmentDistance2(pts[i], pa, pts[b]));
       if (len > 0 && side < 0) dist = -dist;
-      const double excess = dist >= 0 ? dist - tol_out : -dist - tol_in;
+      double excess = dist >= 0 ? dist - tol_out : -dist - tol_in;
+      if (background) {
+        const Eigen::Vector2d& g = (*background)[i];
+        if (!std::isnan(g.x())) {
+          const Eigen::Vector2d ag = g - pa;
+          double dg = std::sqrt(PointSegmentDistance2(g, pa, pts[b]));
+          if (len > 0 && ab.x() * ag.y() - ab.y() * ag.x() < 0) dg = -dg;
+          excess = std::max(excess, dg + bg_margin);  // > 0: the centre is not bg_margin outside
+        }
+      }
       if (excess > best) {
         best = excess;
         best_i = i;
@@ -269,10 +293,17 @@ Ring PushOut(const Ring& base, const std::vector<size_t>& kept) {
   return out;
 }
 
-Ring Simplify(const Ring& raw, double tol, bool contain, int width, int height) {
+// `tol` is the tolerance outwards, `tol_in` inwards (scaled with `tol` when
+// rings are refined); `background` (aligned with `raw`) enables the
+// background-centre constraint of DouglasPeucker.
+Ring Simplify(const Ring& raw, double tol, double tol_in, bool contain, int width, int height,
+              const std::vector<Eigen::Vector2d>* background = nullptr, double bg_margin = 0.0) {
   if (raw.size() <= 3) return raw;
-  Ring base = RemoveCollinear(raw);
-  if (tol <= 0.0 || base.size() <= 3) return base;
+  if (tol <= 0.0) return RemoveCollinear(raw);
+  // The background constraint refers to the raw points; exactly collinear
+  // points are dropped by the simplification itself.
+  Ring base = background ? raw : RemoveCollinear(raw);
+  if (base.size() <= 3) return base;
   const size_t n = base.size();
   std::vector<uint8_t> keep(n, 0);
   // Border runs must stay exactly on the border (EPVH recognises and pushes
@@ -288,7 +319,7 @@ Ring Simplify(const Ring& raw, double tol, bool contain, int width, int height) 
   if (anchors.size() >= 2) {
     for (size_t a : anchors) keep[a] = 1;
     for (size_t k = 0; k < anchors.size(); ++k) {
-      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol, tol, keep);
+      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol_in, tol, keep, background, bg_margin);
     }
   } else {
     // Anchor the closed ring at point 0 and the point farthest from it.
@@ -302,8 +333,8 @@ Ring Simplify(const Ring& raw, double tol, bool contain, int width, int height) 
       }
     }
     keep[0] = keep[far] = 1;
-    DouglasPeucker(base, 0, far, tol, tol, keep);
-    DouglasPeucker(base, far, 0, tol, tol, keep);
+    DouglasPeucker(base, 0, far, tol_in, tol, keep, background, bg_margin);
+    DouglasPeucker(base, far, 0, tol_in, tol, keep, background, bg_margin);
   }
   std::vector<size_t> kept;
   for (size_t i = 0; i < n; ++i) {
@@ -477,7 +508,15 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
       ring_owner.push_back({p, h + 1});
     }
   }
-  for (auto& r : refs) r.ring = Simplify(r.raw->points, r.tol, options.contain_traced, mask.width, mask.height);
+  // Inward tolerance: a fixed share of the (possibly refined) tolerance.
+  const double in_share = options.simplify_tolerance_px > 0
+                              ? std::min(1.0, options.simplify_inward_px / options.simplify_tolerance_px)
+                              : 1.0;
+  auto simplify = [&](const RingRef& r) {
+    return Simplify(r.raw->points, r.tol, in_share * r.tol, options.contain_traced, mask.width, mask.height,
+                    options.keep_background_outside ? &r.raw->background : nullptr, options.background_margin_px);
+  };
+  for (auto& r : refs) r.ring = simplify(r);
   for (int round = 0; round < 8; ++round) {
     std::vector<const Ring*> ptrs;
     for (auto& r : refs) ptrs.push_back(&r.ring);
@@ -488,7 +527,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
       any = true;
       ++result.summary.refined_rings;
       refs[i].tol = round >= 6 ? 0.0 : refs[i].tol * 0.5;
-      refs[i].ring = Simplify(refs[i].raw->points, refs[i].tol, options.contain_traced, mask.width, mask.height);
+      refs[i].ring = simplify(refs[i]);
     }
     if (!any) break;
   }

@@ -29,6 +29,14 @@ struct ContourOptions {
   // silhouette discretisation that drives mesh size and accuracy. 0 keeps every
   // crack midpoint (collinear points are still merged).
   double simplify_tolerance_px = 0.5;
+  // How far (pixels) a simplified edge may cut inside the traced points; the
+  // tolerance outwards is simplify_tolerance_px. Refined rings scale both.
+  double simplify_inward_px = 0.5;
+  // Simplified edges leave the centre of every background pixel along the
+  // boundary at least background_margin_px outside, so the contour rasterises
+  // back to the mask at pixel centres however far outwards it may reach.
+  bool keep_background_outside = false;
+  double background_margin_px = 0.05;
   // One-sided simplification: after Douglas–Peucker each simplified edge is
   // moved outwards until it holds every traced point between its ends, so the
   // contour never cuts into the traced outline (it may lie up to the tolerance

@@ -48,7 +48,8 @@ std::string EpvhSummary::ToString() const {
       {"unbounded_rays", unbounded_rays},           {"unbounded_walks", unbounded_walks},
       {"walk_conflicts", walk_conflicts},           {"open_loops", open_loops},
       {"forced_ears", forced_ears},                 {"dropped_components", dropped_components},
-      {"invalid_holes", invalid_holes},             {"unseen_components", unseen_components}};
+      {"invalid_holes", invalid_holes},             {"unseen_components", unseen_components},
+      {"complement_views", complement_views},       {"bounded_fallback", size_t(bounded_fallback)}};
   for (const auto& [name, count] : kinds) {
     if (count) os << " " << name << "=" << count;
   }
@@ -118,6 +119,9 @@ struct Cam {
   Eigen::Vector3d C, axis;
   uint32_t face_begin = 0, face_end = 0;
   bool used = false;
+  // The cone is the complement of the bounded cone over the faces' rings
+  // (recon/view_cone.h): behind the camera and outside the rings is inside.
+  bool complement = false;
   EdgeGrid grid;
   // Start vertex of each face of this camera and the local index of the next
   // face along its ring (the epipolar index's input).
@@ -150,6 +154,39 @@ bool ClipToBox(Eigen::Vector2d& p, Eigen::Vector2d& q, double x0, double y0, dou
   const Eigen::Vector2d a = p + s0 * d, b = p + s1 * d;
   p = a;
   q = b;
+  return true;
+}
+
+// The part t ∈ [0, t_end] of the line h0 + t·hd (homogeneous image points of
+// one camera) that projects into the grid's box, in front of the camera, as
+// its projected end points; false when there is none. Liang–Barsky on the four
+// linear conditions x0·z ≤ x ≤ x1·z, y0·z ≤ y ≤ y1·z (together they imply
+// z ≥ 0). Walks that start behind a camera (complement cones) are clipped here.
+bool ClipToPyramid(const Eigen::Vector3d& h0, const Eigen::Vector3d& hd, const EdgeGrid& g, double t_end,
+                   Eigen::Vector2d& p0, Eigen::Vector2d& p1) {
+  if (g.nx == 0) return false;
+  const double x0 = g.x0, x1 = g.x0 + g.nx * g.cell, y0 = g.y0, y1 = g.y0 + g.ny * g.cell;
+  double ta = 0, tb = t_end;
+  const double f0[4] = {h0.x() - x0 * h0.z(), x1 * h0.z() - h0.x(), h0.y() - y0 * h0.z(), y1 * h0.z() - h0.y()};
+  const double fd[4] = {hd.x() - x0 * hd.z(), x1 * hd.z() - hd.x(), hd.y() - y0 * hd.z(), y1 * hd.z() - hd.y()};
+  for (int i = 0; i < 4; ++i) {
+    // f0 + t·fd ≥ 0
+    if (fd[i] == 0) {
+      if (f0[i] < 0) return false;
+      continue;
+    }
+    const double r = -f0[i] / fd[i];
+    if (fd[i] > 0) {
+      ta = std::max(ta, r);
+    } else {
+      tb = std::min(tb, r);
+    }
+    if (!(ta <= tb)) return false;
+  }
+  const Eigen::Vector3d a = h0 + ta * hd, b = h0 + tb * hd;
+  if (!(a.z() > 0) || !(b.z() > 0)) return false;  // through the camera centre
+  p0 = a.head<2>() / a.z();
+  p1 = b.head<2>() / b.z();
   return true;
 }
 
@@ -474,6 +511,8 @@ void Hull::Prepare() {
     s_.border_edges += cone.border_edges;
     s_.invalid_holes += cone.invalid_holes;
     cam.used = cone.constrains;
+    cam.complement = cone.constrains && cone.complement;
+    s_.complement_views += cam.complement;
     for (const Ring& clean : cone.rings) {
       const uint32_t first = uint32_t(faces_.size());
       const uint32_t cnt = uint32_t(clean.size());
@@ -548,6 +587,7 @@ void Hull::ViewingEdges() {
       const Cam& cj = cams_[j];
       if (j == F.cam || !cj.used) continue;
       if (cj.face_begin == cj.face_end) {  // a used view without faces sees nothing: empty cone
+        if (cj.complement) continue;         // (a complement cone without faces is everything)
         cur.clear();
         break;
       }
@@ -555,6 +595,7 @@ void Hull::ViewingEdges() {
       const Eigen::Vector3d& E = pb.E;
       const Eigen::Vector3d A = cj.P.leftCols<3>() * D;
       if (E.z() <= 0 && A.z() <= 0) {  // the whole ray is behind camera j
+        if (cj.complement) continue;     // which does not see it: inside its cone
         cur.clear();
         break;
       }
@@ -597,6 +638,10 @@ void Hull::ViewingEdges() {
         const Eigen::Vector3d X1 = ci.C + D, X2 = ci.C + 2 * D;
         const Eigen::Vector3d h1 = cj.P * X1.homogeneous(), h2 = cj.P * X2.homogeneous();
         if (h1.z() <= 0 || h2.z() <= 0) {
+          // (Partly) behind camera j. A complement cone keeps the ray
+          // (conservative: this needs the camera centre of i within 1e-12 of
+          // j's focal plane).
+          if (cj.complement) continue;
           cur.clear();
           break;
         }
@@ -617,12 +662,17 @@ void Hull::ViewingEdges() {
       }
       std::sort(xs.begin(), xs.end(), [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
       mine.clear();
-      if (xs.empty() && pb.finite && E.z() > 0) {
+      if (xs.empty() && cj.complement && E.z() <= 0) {
+        // No crossing of B_j's cone, and the ray starts behind camera j: the
+        // state is continuous through depth 0 (where the projection is at
+        // infinity, outside the image), so the whole ray is inside.
+        mine.push_back({{0.0, kNone}, {kInf, kNone}});
+      } else if (xs.empty() && pb.finite && E.z() > 0) {
         // No crossing, and the visible part of the ray starts at the epipole:
-        // it is wholly inside cone j iff the epipole is inside silhouette j
-        // (never with sector keys, whose epipole lies outside the vertices'
-        // half-plane).
-        if (!pb.bins.sector && pb.bins.epipole_inside) mine.push_back({{0.0, kNone}, {kInf, kNone}});
+        // it is wholly inside the rings iff the epipole is (never with sector
+        // keys, whose epipole lies outside the vertices' half-plane).
+        const bool in_rings = !pb.bins.sector && pb.bins.epipole_inside;
+        if (in_rings != cj.complement) mine.push_back({{0.0, kNone}, {kInf, kNone}});
       } else if (xs.empty()) {
         // No crossing: the visible part of the ray is wholly in or out of the
         // silhouette; decide with one point of it.
@@ -642,7 +692,7 @@ void Hull::ViewingEdges() {
           }
           inside = in;
         }
-        if (inside) mine.push_back({{0.0, kNone}, {kInf, kNone}});
+        if (inside != cj.complement) mine.push_back({{0.0, kNone}, {kInf, kNone}});
       } else {
         bool inside = !xs.front().entering;
         Bound start{0.0, kNone};
@@ -813,15 +863,23 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
     if (!ck.used || k == Fa.cam || k == Fb.cam || ck.face_begin == ck.face_end) continue;
     const Eigen::Vector3d h0 = ck.P.leftCols<3>() * v.x + ck.P.col(3);
     const Eigen::Vector3d hd = ck.P.leftCols<3>() * dir;
-    if (!(h0.z() > 0)) continue;  // numerically outside cone k already
-    double t1 = t_end;
-    double z1 = h0.z() + t1 * hd.z();
-    if (!(z1 > 1e-6 * h0.z())) {
-      t1 = (1e-6 * h0.z() - h0.z()) / hd.z();
-      z1 = 1e-6 * h0.z();
+    Eigen::Vector2d p0, p1;
+    if (ck.complement) {
+      // Only the part of the walk camera k sees can leave its cone: clip it to
+      // the pyramid over k's grid box (which holds every face of k), so it may
+      // start behind the camera or beyond the image (both inside the cone).
+      if (!ClipToPyramid(h0, hd, ck.grid, t_end, p0, p1)) continue;
+    } else {
+      if (!(h0.z() > 0)) continue;  // numerically outside cone k already
+      double t1 = t_end;
+      double z1 = h0.z() + t1 * hd.z();
+      if (!(z1 > 1e-6 * h0.z())) {
+        t1 = (1e-6 * h0.z() - h0.z()) / hd.z();
+        z1 = 1e-6 * h0.z();
+      }
+      p0 = h0.head<2>() / h0.z();
+      p1 = (h0 + t1 * hd).head<2>() / z1;
     }
-    const Eigen::Vector2d p0 = h0.head<2>() / h0.z();
-    const Eigen::Vector2d p1 = (h0 + t1 * hd).head<2>() / z1;
     // Fast path: the projected walk stays in empty cells, crosses nothing.
     if (ck.grid.SegmentClear(p0, p1)) continue;
     {
@@ -1299,8 +1357,30 @@ Result<EpvhResult> ComputeEpvh(const std::vector<EpvhView>& views, const EpvhOpt
     Status s = views[i].camera.Validate();
     if (!s.ok()) return s.WithContext("view " + std::to_string(i));
   }
-  Hull hull(views, options);
-  EpvhResult r = hull.Run();
+  EpvhResult r = Hull(views, options).Run();
+  const EpvhSummary& s = r.summary;
+  // Complement cones leave the hull unbounded where no view sees every object
+  // whole, and put a camera centre inside it where that centre is free in
+  // every other view (recon/epvh.h): EPVH then finds viewing edges that start
+  // at a centre or run to infinity and walks without an end. Such a frame is
+  // recomputed with bounded cones (the old semantics: border runs pushed out
+  // over their span, behind a camera carved; an empty view then constrains
+  // nothing, the conservative choice), and counted.
+  const bool degenerate = s.centre_inside_rays > 0 || s.unbounded_rays > 0 || s.unbounded_walks > 0 ||
+                          (!r.mesh.faces.empty() && !(s.closed && s.manifold));
+  if (options.free_outside_image && s.complement_views > 0 && degenerate) {
+    EpvhOptions bounded = options;
+    bounded.free_outside_image = false;
+    bounded.skip_empty_views = true;
+    const std::string why = s.ToString();
+    const double ms_first = s.ms_total;
+    const size_t s_first_complement = s.complement_views;
+    r = Hull(views, bounded).Run();
+    r.summary.bounded_fallback = true;
+    r.summary.complement_views = s_first_complement;
+    r.summary.ms_total += ms_first;
+    r.summary.warnings.push_back("complement cones degenerate (" + why + "): recomputed with bounded cones");
+  }
   Log("recon")->debug("epvh: {}", r.summary.ToString());
   return r;
 }

@@ -16,10 +16,17 @@
 //     Cycles are oriented from the side of the neighbouring face the hull lies
 //     on, grouped into polygons with holes and ear-clipped.
 //
-// Objects cut by an image border: border edges of a silhouette are pushed far
-// outside the image (the border is not an outline), so no hull face lies on it;
-// the views that see the object whole close the hull (recon/view_cone.h; with
-// EpvhOptions::free_outside_image a camera frees all it does not see).
+// Objects cut by an image border, and what a camera does not see
+// (recon/view_cone.h): a camera constrains only what it sees. A view cut by
+// its border (or empty) contributes the complement of the bounded cone over
+// its in-image background: behind it and beyond its image is free, and the
+// only faces it adds lie over the contours and over the border pieces where
+// background meets the border. A view that sees every object whole keeps its
+// plain silhouette cone, which bounds the hull. Where that leaves the hull
+// unbounded or a camera centre inside it (degenerate rigs: viewing edges that
+// start at a centre or run to infinity, walks without end, a result that is
+// not closed and manifold), the frame is recomputed with the bounded cones of
+// EpvhOptions::free_outside_image = false and counted (bounded_fallback).
 #pragma once
 
 #include <string>
@@ -44,20 +51,19 @@ struct EpvhOptions {
   // Deterministic per-vertex offset (pixels) that breaks exact coincidences
   // of lattice-aligned contour points; 0 disables it.
   double jitter_px = 1e-4;
-  // Border edges are pushed outwards by this multiple of max(width, height);
-  // with free_outside_image, the margin box lies this far beyond the border.
+  // Border edges are pushed outwards by this multiple of max(width, height)
+  // (free_outside_image = false, and its fallback).
   double border_margin = 1.0;
-  // A view whose silhouette is empty constrains nothing (the object left its
-  // field of view, or the camera failed) instead of emptying the hull (or,
-  // with free_outside_image, carving its frustum).
-  bool skip_empty_views = true;
-  // A camera constrains only what it sees (recon/view_cone.h): a view cut by
-  // the border frees all that lies beyond the sides it is cut by, and an empty
-  // view carves its frustum (with skip_empty_views false). Off by default: the
-  // cones stay in front of each camera, so a camera centre can end up inside
-  // the hull, which EPVH does not handle (stress test: 89 % closed+manifold).
-  // Off: border runs are pushed out over their own span only.
-  bool free_outside_image = false;
+  // A view whose silhouette is empty constrains nothing (a failed camera)
+  // instead of carving its frustum (free_outside_image) or emptying the hull.
+  // Off by default: a working camera that sees nothing says that nothing is in
+  // its frustum (the recon worker drops failed cameras before EPVH).
+  bool skip_empty_views = false;
+  // A camera constrains only what it sees (see the top of this file and
+  // recon/view_cone.h). Off: border runs are pushed out perpendicular to the
+  // border over their own span by border_margin × max(W, H), what lies behind
+  // a camera is carved, and an empty view empties the hull (unless skipped).
+  bool free_outside_image = true;
   // Walks that leave the box of the viewing edges, scaled by this factor about
   // its centre, are unbounded (a degenerate rig): counted, the edge dropped.
   double walk_bound_scale = 4.0;
@@ -102,6 +108,10 @@ struct EpvhSummary {
   size_t forced_ears = 0;          // triangulation steps on degenerate faces
   size_t dropped_components = 0;   // phantom components removed (min_component_volume_ratio)
   size_t unseen_components = 0;    // components no camera sees, removed (free_outside_image only)
+  size_t complement_views = 0;     // views that constrain only what they see (cut by the border, or empty)
+  // The frame was degenerate with complement cones (unbounded, or a camera
+  // centre inside the hull) and was recomputed with bounded cones.
+  bool bounded_fallback = false;
   size_t invalid_holes = 0;        // holes not inside their outer ring (invalid silhouettes): ignored
   bool closed = false;
   bool manifold = false;

@@ -109,38 +109,28 @@ bool HoleInsideOuter(const Ring& outer, const Ring& hole) {
   return true;
 }
 
-// Why these rings (issue 4). A camera constrains only what it sees: a point
-// is outside its cone only when it lies in front of the camera, projects inside
-// the image and there onto background (voxel carving's rule). So the cone is
-// (silhouette cone) ∪ (complement of the image frustum). In the image plane,
-// with "everything outside the image" stood in for by a margin box far beyond
-// the border:
+// Why these rings (issue 4). A camera constrains only what it sees: a point X
+// is outside camera k's cone iff it lies in front of k (depth > 0) and projects
+// inside the image onto background (voxel carving's rule). With B_k the
+// in-image background (image rectangle minus the silhouettes), k's cone is the
+// complement of the bounded cone cone⁺(B_k) = {X : depth > 0, π(X) ∈ B_k}:
+// behind the camera is inside, beyond the image is inside. Its boundary is the
+// lateral surface over ∂B_k only: the contours, plus the image-rectangle
+// pieces where background meets the border. So frustum-plane faces appear
+// only where the hull really leaves k's view, and a silhouette cut by the
+// border has no face on its border run (METHODS.md). Such a view returns the
+// rings of ∂B_k with `complement` set: background regions as holes (the
+// background on the right of each), islands (silhouettes that do not touch the
+// border) with their holes; recon/epvh.cc treats depth ≤ 0 and everything
+// outside the rings as inside (no margin box, whose faces on the camera plane
+// no cone would generate). An empty view carves its frustum: B_k is the image.
 //
-//     cone polygon = margin box − (image rectangle − silhouette)
-//
-// i.e. the margin box (outer ring) with the in-image background regions as
-// holes, and the silhouettes that do not touch the border as islands in them
-// (with their own holes). A silhouette cut by the border merges with the margin
-// region; its border runs vanish, so no hull face can lie on them (METHODS.md),
-// and the body beyond the border is free whatever the span of the border run.
-// Faces on the frustum's planes appear only where the camera sees background
-// right at its border. An empty view carves its whole frustum.
-//
-// What EPVH's cones (each in one image plane) cannot follow, and what is done
-// instead:
-//  * Behind or far beside a camera: the margin box keeps each pyramid under
-//    180° (border_margin × max(W, H) beyond the image: about 80° off-axis at
-//    the default), so what lies beside or behind a camera stays outside its
-//    cone. Freeing it needs cones that are complements (behind the camera =
-//    inside), a change to EPVH's ray and walk clipping, not to these rings.
-//  * The free outside is limited to what the silhouettes need. A view that
-//    sees every object whole (no silhouette touches its border) keeps its
-//    plain silhouette cone, and a view cut by the border frees only the strips
-//    beyond the sides it is cut by (the rectangle's other sides sit at the
-//    margin). Freeing the whole outside of every view lets unobserved space
-//    around the camera centres into the hull: a camera centre inside the hull
-//    is degenerate for EPVH (its viewing edges start there); dino gave 33
-//    components instead of 1, the stress test 89 % closed instead of 100 %.
+// A view that sees every object whole (non-empty, no silhouette touching its
+// border) keeps its plain silhouette cone, bounded and in front of the camera:
+// that is what bounds the hull. The intersection of complement cones alone is
+// unbounded (above and below a ring of cameras lies space no camera sees),
+// and EPVH needs a bounded polyhedron. Assumption (documented in
+// recon/epvh.h): a view that sees some object whole sees all of them.
 ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_t camera_index, uint32_t first_face,
                      const EpvhOptions& opt) {
   ViewCone cone;
@@ -153,7 +143,6 @@ ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_
   const int W = camera.width, H = camera.height;
   const bool has_image = W > 0 && H > 0;
   const BorderParam image{-0.5, -0.5, double(W), double(H)};
-  const double margin = opt.border_margin * std::max(W, H);
   int touched = 0;  // image sides a silhouette is cut by
   const double border_step = distorted ? 16.0 : 0.0;
 
@@ -220,35 +209,23 @@ ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_
     }
   }
 
-  // A view that sees every object whole (no silhouette touches the border)
-  // keeps its plain silhouette cone, and a view cut by the border frees only
-  // what lies beyond the sides it is cut by (see the comment above).
-  const bool frame = has_image && (empty || !chains.empty() || covers_image);
-  // The background rectangle: the image, its sides that no silhouette touches
-  // moved out to (just inside) the margin box: so the cone polygon, margin box
-  // minus (rectangle minus silhouettes), is the silhouettes plus the strips
-  // beyond the touched sides (an empty view: all of the outside).
-  const double far = 0.999 * margin;
-  const bool all_sides = empty || covers_image;
-  const double left = (all_sides || touched & 1) ? -0.5 : -0.5 - far;
-  const double right = (all_sides || touched & 2) ? W - 0.5 : W - 0.5 + far;
-  const double top = (all_sides || touched & 4) ? -0.5 : -0.5 - far;
-  const double bottom = (all_sides || touched & 8) ? H - 0.5 : H - 0.5 + far;
-  const BorderParam bp{left, top, right - left, bottom - top};
+  // Complement cone: the view is empty or cut by its border. Otherwise the
+  // plain silhouette cone (the rings collected above, all inside the image).
+  cone.complement = has_image && (empty || touched != 0 || covers_image);
   // Background rings (background on the right of each, i.e. holes): a chain
-  // in the silhouette's own direction (foreground on its left), then the
-  // rectangle forwards (the outside on its left) to the start of the nearest
+  // in the silhouette's own direction (foreground on its left), then the image
+  // border forwards (the outside on its left) to the start of the nearest
   // chain, and so on until the ring closes.
-  if (frame && !covers_image) {
+  if (cone.complement && !covers_image) {
     if (chains.empty()) {
       Ring rect;
-      AppendBorder(bp, 0, bp.Perimeter(), border_step, image, rect);
-      rect.insert(rect.begin(), bp.At(0));
+      AppendBorder(image, 0, image.Perimeter(), border_step, image, rect);
+      rect.insert(rect.begin(), image.At(0));
       rings.push_back(std::move(rect));
     } else {
       for (Chain& ch : chains) {
-        ch.s_start = bp.Of(ch.points.front());
-        ch.s_end = bp.Of(ch.points.back());
+        ch.s_start = image.Of(ch.points.front());
+        ch.s_end = image.Of(ch.points.back());
       }
       std::vector<bool> used(chains.size(), false);
       for (size_t c0 = 0; c0 < chains.size(); ++c0) {
@@ -263,13 +240,13 @@ ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_
           double best_d = std::numeric_limits<double>::infinity();
           for (size_t d = 0; d < chains.size(); ++d) {
             double dist = chains[d].s_start - chains[c].s_end;
-            if (dist < 0) dist += bp.Perimeter();
+            if (dist < 0) dist += image.Perimeter();
             if (dist < best_d) {
               best_d = dist;
               best = d;
             }
           }
-          AppendBorder(bp, chains[c].s_end, chains[c].s_end + best_d, border_step, image, hole);
+          AppendBorder(image, chains[c].s_end, chains[c].s_end + best_d, border_step, image, hole);
           c = best;
           if (used[c]) break;
         }
@@ -277,36 +254,10 @@ ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_
       }
     }
   }
-
-  // Undistort. Points far outside the image (the moved-out sides) are placed
-  // in undistorted coordinates around the undistorted image border (the
-  // distortion model means nothing out there), as is the margin box.
-  Eigen::Vector2d lo(-0.5, -0.5), hi(W - 0.5, H - 0.5);
-  if (distorted && has_image) {
-    Ring border;
-    AppendBorder(image, 0, image.Perimeter(), 16.0, image, border);
-    border.push_back(image.At(0));
-    for (auto& p : border) {
-      const Eigen::Vector2d u = camera.UndistortPixel(p);
-      lo = lo.cwiseMin(u);
-      hi = hi.cwiseMax(u);
+  if (distorted) {
+    for (auto& ring : rings) {
+      for (auto& p : ring) p = camera.UndistortPixel(p);
     }
-  }
-  for (auto& ring : rings) {
-    for (auto& p : ring) {
-      const bool far_l = p.x() < -1.5, far_r = p.x() > W + 0.5, far_t = p.y() < -1.5, far_b = p.y() > H + 0.5;
-      if (!(far_l || far_r || far_t || far_b)) {
-        if (distorted) p = camera.UndistortPixel(p);
-        continue;
-      }
-      const Eigen::Vector2d in(std::clamp(p.x(), -0.5, W - 0.5), std::clamp(p.y(), -0.5, H - 0.5));
-      const Eigen::Vector2d u = distorted ? camera.UndistortPixel(in) : in;
-      p = Eigen::Vector2d(far_l ? lo.x() - far : far_r ? hi.x() + far : u.x(), far_t ? lo.y() - far : far_b ? hi.y() + far : u.y());
-    }
-  }
-  if (frame) {
-    rings.insert(rings.begin(), Ring{{lo.x() - margin, lo.y() - margin}, {hi.x() + margin, lo.y() - margin},
-                                     {hi.x() + margin, hi.y() + margin}, {lo.x() - margin, hi.y() + margin}});
   }
 
   uint32_t next_face = first_face;
@@ -323,6 +274,8 @@ ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_
     next_face += uint32_t(clean.size());
     cone.rings.push_back(std::move(clean));
   }
+  // No background in view (the object fills the image): constrains nothing.
+  if (cone.complement && cone.rings.empty()) cone.constrains = false;
   return cone;
 }
 

@@ -23,6 +23,11 @@ struct ViewCone {
   // False: the view constrains nothing and is left out of the intersection.
   // True with no rings: the cone is empty (so is the hull).
   bool constrains = true;
+  // The cone is the complement of the bounded cone over the region the rings
+  // enclose (the in-image background B): a camera that constrains only what
+  // it sees. Points behind the camera or projecting outside the rings are
+  // inside. False: the plain cone over the rings, in front of the camera.
+  bool complement = false;
   size_t border_edges = 0;   // silhouette edges on the image border
   size_t invalid_holes = 0;  // holes outside their outer ring: ignored
 };

@@ -174,7 +174,27 @@ struct FrameFigures {
   double v_epvh = 0, v_vox = 0, v_tol = 0;
   double ms_epvh = 0, ms_vox = 0;
   std::string epvh_summary;
+  bool bounded_fallback = false;  // EPVH recomputed the frame with bounded cones (recon/epvh.h)
+  size_t complement_views = 0;
 };
+
+// The contour options under test: the defaults, or (experiments)
+// HULLCAST_TRUTH_CONTOURS="offset,tolerance,inward,background_margin" with a
+// negative margin turning the background constraint off.
+ContourOptions TruthContourOptions() {
+  ContourOptions o;
+  if (const char* e = std::getenv("HULLCAST_TRUTH_CONTOURS")) {
+    double off, tol, in, bg;
+    if (std::sscanf(e, "%lf,%lf,%lf,%lf", &off, &tol, &in, &bg) == 4) {
+      o.outward_offset_px = off;
+      o.simplify_tolerance_px = tol;
+      o.simplify_inward_px = in;
+      o.keep_background_outside = bg >= 0;
+      if (bg >= 0) o.background_margin_px = bg;
+    }
+  }
+  return o;
+}
 
 FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
   FrameFigures ff;
@@ -188,7 +208,7 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
   for (size_t c = 0; c < cams.size(); ++c) {
     Status st = studio.RenderMask(frame, int(c), &masks[c]);
     EXPECT_TRUE(st.ok()) << st.ToString();
-    auto contours = ExtractContours(masks[c]);
+    auto contours = ExtractContours(masks[c], TruthContourOptions());
     EXPECT_TRUE(contours.ok()) << contours.status().ToString();
     if (!contours.ok()) return ff;
     ff.contour_vertices += contours->summary.vertices;
@@ -202,6 +222,8 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
   ff.triangles = mesh.num_faces();
   ff.epvh_summary = hull->summary.ToString();
   ff.epvh_closed_manifold = hull->summary.closed && hull->summary.manifold;
+  ff.bounded_fallback = hull->summary.bounded_fallback;
+  ff.complement_views = hull->summary.complement_views;
   const TopologyReport topo = AnalyzeTopology(mesh);
   ff.topo_closed_manifold = topo.closed && topo.manifold && mesh.num_faces() > 0;
 
@@ -292,7 +314,7 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
 
   // Volume against 256³ voxel carving over the hull's box.
   ff.v_epvh = mesh.SignedVolume();
-  if (mesh.num_faces() > 0) {
+  if (mesh.num_faces() > 0 && !std::getenv("HULLCAST_TRUTH_NO_VOXELS")) {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     for (const auto& p : mesh.positions) {
       lo = lo.cwiseMin(p);
@@ -325,7 +347,8 @@ void RunScene(const SceneSpec& spec) {
   Stopwatch sw;
   for (int k = 0; k < spec.count; ++k) all.push_back(CheckFrame(**studio, spec.first + k * spec.step));
 
-  std::string not_closed, truth_out, volume_off, misses;
+  std::string not_closed, truth_out, volume_off, misses, fallbacks;
+  size_t complement_views = 0;
   double iou_sum = 0, iou_min = 1, worst = 0, worst_input = 0, vol_rel_max = 0, vol_over_tol_max = 0;
   double beyond_input = 0;
   double ms_epvh = 0, ms_vox = 0;
@@ -333,6 +356,8 @@ void RunScene(const SceneSpec& spec) {
   int worst_frame = -1;
   for (const FrameFigures& f : all) {
     if (!f.epvh_closed_manifold || !f.topo_closed_manifold) not_closed += " " + std::to_string(f.frame);
+    if (f.bounded_fallback) fallbacks += " " + std::to_string(f.frame);
+    complement_views += f.complement_views;
     if (f.truth_outside > 0) {
       char buf[96];
       std::snprintf(buf, sizeof(buf), " %d(%zu,%.2fpx,input %.2fpx)", f.frame, f.truth_outside, f.truth_worst_px,
@@ -373,13 +398,20 @@ void RunScene(const SceneSpec& spec) {
       "  truth vertices inside every input cone but outside the hull (EPVH lost its own hull):%s\n"
       "  hull silhouette IoU vs true masks: mean %.5f, min %.5f over %zu views\n"
       "  volume vs %d^3 voxel carving: max |dV|/V_vox %.4f, max |dV|/tolerance %.3f\n"
-      "  EPVH mean %.1f ms/frame, voxel carving mean %.1f ms/frame; scene wall %.1f s\n",
+      "  EPVH mean %.1f ms/frame, voxel carving mean %.1f ms/frame; scene wall %.1f s\n"
+      "  views constraining only what they see (cut by the border, or empty): %zu; frames recomputed with bounded "
+      "cones:%s\n",
       spec.motion, all.size(), spec.first, spec.first + (spec.count - 1) * spec.step, spec.step, contour / n, tris / n,
       all.size() - std::count(not_closed.begin(), not_closed.end(), ' '), all.size(),
       not_closed.empty() ? " none" : not_closed.c_str(), worst, worst_frame, worst_input, outside,
       kTruthTolerancePx, misses.empty() ? " none" : misses.c_str(), mean_iou, iou_min, iou_views, kVoxels, vol_rel_max, vol_over_tol_max, ms_epvh / n, ms_vox / n,
-      sw.ElapsedMs() / 1000);
+      sw.ElapsedMs() / 1000, complement_views, fallbacks.empty() ? " none" : fallbacks.c_str());
   for (const FrameFigures& f : all) {
+    if (std::getenv("HULLCAST_TRUTH_FRAMES")) {  // one line per frame
+      std::printf("  frame %d: IoU mean %.4f min %.4f, truth worst %.3f px (input %.3f), complement views %zu%s\n",
+                  f.frame, f.iou_views ? f.iou_sum / f.iou_views : 0.0, f.iou_min, f.truth_worst_px,
+                  f.truth_worst_input_px, f.complement_views, f.bounded_fallback ? ", bounded fallback" : "");
+    }
     if (!f.epvh_closed_manifold || !f.topo_closed_manifold) {
       std::printf("  frame %d not closed/manifold: %s\n", f.frame, f.epvh_summary.c_str());
     }

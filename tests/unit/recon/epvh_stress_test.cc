@@ -54,7 +54,7 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
   std::uniform_real_distribution<double> u(0, 1);
   constexpr int kCases = 1000;
   int nonempty = 0, good = 0, reported_right = 0, empty = 0;
-  size_t degenerate = 0, triangles = 0;
+  size_t degenerate = 0, triangles = 0, fallbacks = 0, complement = 0;
   for (int i = 0; i < kCases; ++i) {
     const int kind = i % 5;
     const int ncam = 3 + int(u(rng) * 8);
@@ -84,8 +84,16 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
         views.push_back({cams[c], contours->silhouette});
       }
     }
-    auto r = ComputeEpvh(views);
+    // Kind 2, a camera that sees nothing: a failed camera (skipped) in odd
+    // cases, a working one (it carves its frustum, emptying the hull of an
+    // object it should have seen) in even ones.
+    EpvhOptions opt;
+    opt.skip_empty_views = kind == 2 && (i / 5) % 2 == 1;
+    auto r = ComputeEpvh(views, opt);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
+    fallbacks += r->summary.bounded_fallback;
+    if (getenv("STRESS_DEBUG") && r->summary.complement_views > 0) std::printf("case %d kind %d: %s | %s\n", i, kind, r->summary.ToString().c_str(), r->summary.warnings.empty() ? "" : r->summary.warnings.back().c_str());
+    complement += r->summary.complement_views > 0;
     const EpvhSummary& s = r->summary;
     degenerate += s.degenerate_total();
     if (r->mesh.faces.empty()) {
@@ -105,10 +113,12 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
       EXPECT_GT(r->mesh.SignedVolume(), 0.0) << "case " << i;
     }
   }
-  std::printf("%d cases: %d non-empty, %d closed+manifold, %d empty, %zu degenerate events, %zu triangles\n", kCases,
-              nonempty, good, empty, degenerate, triangles);
+  std::printf("%d cases: %d non-empty, %d closed+manifold, %d empty, %zu degenerate events, %zu triangles; "
+              "%zu with complement cones, %zu of them recomputed with bounded cones\n",
+              kCases, nonempty, good, empty, degenerate, triangles, complement, fallbacks);
   EXPECT_EQ(reported_right, nonempty);
-  EXPECT_GT(nonempty, kCases * 3 / 4);
+  // (The 100 even kind-2 cases are empty by design: the blind camera carves.)
+  EXPECT_GT(nonempty, kCases * 3 / 4 - kCases / 10);
   // Issue 4 asks for >= 99.9 %. Measured here: 835 of 835 non-empty hulls.
   // (Earlier failures: two holes bridged to one vertex in the face
   // triangulation, and kind-4 stars whose hole lies outside the outer ring,

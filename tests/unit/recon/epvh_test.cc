@@ -87,27 +87,52 @@ TEST(Epvh, SerialAndParallelGiveTheSameMesh) {
   EXPECT_TRUE(a->summary.closed && a->summary.manifold);
 }
 
-TEST(Epvh, EmptyViewIsSkippedAndCounted) {
+TEST(Epvh, EmptyViewCarvesItsFrustumOrIsSkipped) {
   Scene scene = Render(Sphere(0.4), testing::RingRig(6, 3.0, 25, 250, 200, 200));
   auto full = ComputeEpvh(scene.views);
   std::vector<EpvhView> without(scene.views.begin() + 1, scene.views.end());
   auto fewer = ComputeEpvh(without);
   scene.views[0].silhouette.clear();
+  // By default a working camera that sees nothing says that nothing is in its
+  // frustum: the sphere is in it, so the hull is empty.
   auto blind = ComputeEpvh(scene.views);
-  ASSERT_TRUE(full.ok() && fewer.ok() && blind.ok());
+  EpvhOptions skip;
+  skip.skip_empty_views = true;  // a failed camera
+  auto skipped = ComputeEpvh(scene.views, skip);
+  ASSERT_TRUE(full.ok() && fewer.ok() && blind.ok() && skipped.ok());
   EXPECT_EQ(blind->summary.empty_views, 1u);
+  EXPECT_EQ(blind->summary.complement_views, 1u);
+  EXPECT_FALSE(blind->summary.bounded_fallback) << blind->summary.ToString();
+  EXPECT_EQ(blind->mesh.num_faces(), 0u) << blind->summary.ToString();
   EXPECT_FALSE(blind->summary.warnings.empty());
-  // Same hull as without the view (up to the sub-micro-pixel jitter, which
-  // depends on the view's index).
-  EXPECT_NEAR(double(blind->mesh.num_faces()), double(fewer->mesh.num_faces()), 0.02 * fewer->mesh.num_faces());
-  EXPECT_NEAR(blind->mesh.SignedVolume(), fewer->mesh.SignedVolume(), 1e-6 * fewer->mesh.SignedVolume());
-  EXPECT_GE(blind->mesh.SignedVolume(), full->mesh.SignedVolume() - 1e-12);
-  // Without skipping, an empty silhouette empties the hull (its cone is empty).
+  // Skipped: the same hull as without the view (up to the sub-micro-pixel
+  // jitter, which depends on the view's index).
+  EXPECT_EQ(skipped->summary.empty_views, 1u);
+  EXPECT_NEAR(double(skipped->mesh.num_faces()), double(fewer->mesh.num_faces()), 0.02 * fewer->mesh.num_faces());
+  EXPECT_NEAR(skipped->mesh.SignedVolume(), fewer->mesh.SignedVolume(), 1e-6 * fewer->mesh.SignedVolume());
+  EXPECT_GE(skipped->mesh.SignedVolume(), full->mesh.SignedVolume() - 1e-12);
+  // Bounded cones without skipping: an empty silhouette empties the hull.
   EpvhOptions strict;
-  strict.skip_empty_views = false;
+  strict.free_outside_image = false;
   auto empty = ComputeEpvh(scene.views, strict);
   ASSERT_TRUE(empty.ok());
   EXPECT_EQ(empty->mesh.num_faces(), 0u);
+}
+
+TEST(Epvh, EmptyViewCarvesOnlyItsFrustum) {
+  // A camera that looks away from the object sees nothing; its frustum holds
+  // none of the object, so the hull is the one without it.
+  std::vector<Camera> cams = testing::RingRig(6, 3.0, 25, 250, 200, 200);
+  Scene scene = Render(Sphere(0.4), cams);
+  auto base = ComputeEpvh(scene.views);
+  Camera away = testing::LookAtCamera({0, -3, 0.5}, {0, -6, 0.5}, 250, 200, 200);
+  scene.views.push_back({away, {}});
+  auto r = ComputeEpvh(scene.views);
+  ASSERT_TRUE(base.ok() && r.ok());
+  EXPECT_EQ(r->summary.complement_views, 1u);
+  EXPECT_FALSE(r->summary.bounded_fallback) << r->summary.ToString();
+  EXPECT_TRUE(r->summary.closed && r->summary.manifold) << r->summary.ToString();
+  EXPECT_NEAR(r->mesh.SignedVolume(), base->mesh.SignedVolume(), 1e-6 * base->mesh.SignedVolume());
 }
 
 TEST(Epvh, HoleOutsideItsOuterRingIsIgnoredAndCounted) {
@@ -155,16 +180,15 @@ TEST(Epvh, ObjectCutByTheBorderCreatesNoBorderFaces) {
   EXPECT_GT(r->summary.border_edges, 0u);
   const TopologyReport topo = AnalyzeTopology(r->mesh);
   EXPECT_TRUE(topo.closed && topo.manifold) << topo.ToString();
-  // No face lies on the zoomed view's border: the hull continues past it
-  // (vertices project outside that image, constrained by the other views) but
-  // never reaches the pushed-out faces (a margin of max(width, height) away).
+  // The zoomed view constrains only what it sees (a complement cone): the
+  // hull continues past its border, where the other views bound it.
+  EXPECT_EQ(r->summary.complement_views, 1u);
+  EXPECT_FALSE(r->summary.bounded_fallback) << r->summary.ToString();
   size_t outside = 0;
   for (const auto& p : r->mesh.positions) {
     const auto px = zoom.Project(p);
     ASSERT_TRUE(px.has_value());
     outside += !zoom.InImage(*px);
-    EXPECT_GT(px->x(), -0.5 - 120);
-    EXPECT_GT(px->y(), -0.5 - 120);
   }
   EXPECT_GT(outside, 0u);
   // Adding the cut view only removes volume.

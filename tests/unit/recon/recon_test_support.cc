@@ -41,24 +41,20 @@ Result<std::vector<MaskedView>> LoadDinoSparse(const std::string& root) {
 cv::Mat RasterizeMesh(const TriangleMesh& mesh, const Camera& camera) {
   cv::Mat out(camera.height, camera.width, CV_8U, cv::Scalar(0));
   std::vector<Eigen::Vector2d> px(mesh.num_vertices());
-  std::vector<uint8_t> ok(mesh.num_vertices(), 0);
+  std::vector<double> depth(mesh.num_vertices());
   for (size_t i = 0; i < mesh.num_vertices(); ++i) {
+    depth[i] = (camera.cam_from_world * mesh.positions[i]).z();
     const auto p = camera.Project(mesh.positions[i]);
-    if (p) {
-      px[i] = *p;
-      ok[i] = 1;
-    }
+    if (p) px[i] = *p;
   }
-  for (const Triangle& t : mesh.faces) {
-    if (!ok[t[0].value] || !ok[t[1].value] || !ok[t[2].value]) continue;
-    Eigen::Vector2d a = px[t[0].value], b = px[t[1].value], c = px[t[2].value];
+  auto fill = [&](Eigen::Vector2d a, Eigen::Vector2d b, Eigen::Vector2d c) {
     double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (area == 0) continue;
+    if (area == 0) return;
     if (area < 0) std::swap(b, c);
-    const int x0 = std::max(0, int(std::ceil(std::min({a.x(), b.x(), c.x()}))));
-    const int x1 = std::min(camera.width - 1, int(std::floor(std::max({a.x(), b.x(), c.x()}))));
-    const int y0 = std::max(0, int(std::ceil(std::min({a.y(), b.y(), c.y()}))));
-    const int y1 = std::min(camera.height - 1, int(std::floor(std::max({a.y(), b.y(), c.y()}))));
+    const int x0 = std::max(0, int(std::ceil(std::max(-1.0, std::min({a.x(), b.x(), c.x()})))));
+    const int x1 = std::min(camera.width - 1, int(std::floor(std::min(double(camera.width), std::max({a.x(), b.x(), c.x()})))));
+    const int y0 = std::max(0, int(std::ceil(std::max(-1.0, std::min({a.y(), b.y(), c.y()})))));
+    const int y1 = std::min(camera.height - 1, int(std::floor(std::min(double(camera.height), std::max({a.y(), b.y(), c.y()})))));
     auto edge = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, double x, double y) {
       return (q.x() - p.x()) * (y - p.y()) - (q.y() - p.y()) * (x - p.x());
     };
@@ -68,6 +64,33 @@ cv::Mat RasterizeMesh(const TriangleMesh& mesh, const Camera& camera) {
         if (edge(a, b, x, y) >= 0 && edge(b, c, x, y) >= 0 && edge(c, a, x, y) >= 0) row[x] = 255;
       }
     }
+  };
+  // Hulls of cameras that constrain only what they see reach behind cameras:
+  // a triangle crossing the camera plane is clipped at a near plane (its part
+  // in front projects onto an unbounded region of the image plane).
+  constexpr double kNear = 1e-4;
+  for (const Triangle& t : mesh.faces) {
+    const uint32_t v[3] = {t[0].value, t[1].value, t[2].value};
+    if (depth[v[0]] > kNear && depth[v[1]] > kNear && depth[v[2]] > kNear) {
+      fill(px[v[0]], px[v[1]], px[v[2]]);
+      continue;
+    }
+    std::vector<Eigen::Vector3d> poly;  // Sutherland–Hodgman against depth >= kNear
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = v[k], j = v[(k + 1) % 3];
+      if (depth[i] >= kNear) poly.push_back(mesh.positions[i]);
+      if ((depth[i] >= kNear) != (depth[j] >= kNear)) {
+        const double s = (kNear - depth[i]) / (depth[j] - depth[i]);
+        poly.push_back(mesh.positions[i] + s * (mesh.positions[j] - mesh.positions[i]));
+      }
+    }
+    std::vector<Eigen::Vector2d> q;
+    for (const auto& X : poly) {
+      const auto p = camera.Project(X);
+      if (p) q.push_back(*p);
+    }
+    if (q.size() != poly.size()) continue;
+    for (size_t k = 1; k + 1 < q.size(); ++k) fill(q[0], q[k], q[k + 1]);
   }
   return out;
 }

@@ -19,23 +19,17 @@ Camera TestCamera(int w = 100, int h = 80) {
 
 Ring Box(double x0, double y0, double x1, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
 
-// The semantics under test: a camera frees what it does not see.
-EpvhOptions Frustum() {
-  EpvhOptions o;
-  o.free_outside_image = true;
-  o.skip_empty_views = false;
-  o.border_margin = 4;
-  return o;
-}
+// The semantics under test (the default): a camera constrains only what it sees.
+EpvhOptions Frustum() { return EpvhOptions{}; }
 EpvhOptions NoJitter() {
   EpvhOptions o = Frustum();
   o.jitter_px = 0;
   return o;
 }
 
-// Inside the cone's polygon: an odd number of its rings contain p (the rings
-// nest: margin box ⊃ background holes ⊃ islands ⊃ their holes).
-bool InCone(const ViewCone& cone, const Eigen::Vector2d& p) {
+// Inside the rings: an odd number of them contain p (they nest: background
+// regions ⊃ islands ⊃ their holes).
+bool InRings(const ViewCone& cone, const Eigen::Vector2d& p) {
   int n = 0;
   for (const Ring& r : cone.rings) {
     PolygonWithHoles poly;
@@ -44,6 +38,9 @@ bool InCone(const ViewCone& cone, const Eigen::Vector2d& p) {
   }
   return n % 2 == 1;
 }
+// A point in front of the camera projecting to p is inside the cone (a
+// complement cone: unless p lies in the in-image background the rings enclose).
+bool InCone(const ViewCone& cone, const Eigen::Vector2d& p) { return InRings(cone, p) != cone.complement; }
 
 int Positive(const ViewCone& cone) {
   int n = 0;
@@ -58,6 +55,7 @@ TEST(ViewCone, SilhouetteInsideTheImageIsItsOwnCone) {
   p.Orient();
   const ViewCone cone = BuildViewCone(TestCamera(), {p}, 0, 0, NoJitter());
   EXPECT_TRUE(cone.constrains);
+  EXPECT_FALSE(cone.complement);  // sees every object whole: the plain, bounded cone
   ASSERT_EQ(cone.rings.size(), 2u);
   EXPECT_EQ(cone.border_edges, 0u);
   EXPECT_GT(SignedArea(cone.rings[0]), 0);
@@ -68,31 +66,34 @@ TEST(ViewCone, SilhouetteInsideTheImageIsItsOwnCone) {
   EXPECT_FALSE(InCone(cone, {-50, 40}));  // outside the image: a view that sees every object whole carves it
 }
 
-TEST(ViewCone, BorderCutFreesWhatLiesBeyondTheCutSide) {
+TEST(ViewCone, BorderCutFreesAllBeyondTheImage) {
   // An object cut by the left border over y in [20, 50].
   PolygonWithHoles p;
   p.outer = {{-0.5, 20}, {30, 20}, {30, 50}, {-0.5, 50}};
   p.Orient();
   const ViewCone cone = BuildViewCone(TestCamera(), {p}, 0, 0, NoJitter());
   EXPECT_TRUE(cone.constrains);
+  EXPECT_TRUE(cone.complement);
   EXPECT_EQ(cone.border_edges, 1u);
-  // Margin box and one background hole (the image minus the object, its
-  // uncut sides moved out to the margin).
-  ASSERT_EQ(cone.rings.size(), 2u);
-  EXPECT_EQ(Positive(cone), 1);
+  // One background ring: the image minus the object.
+  ASSERT_EQ(cone.rings.size(), 1u);
+  EXPECT_EQ(Positive(cone), 0);
   EXPECT_TRUE(InCone(cone, {10, 30}));     // the object
   EXPECT_FALSE(InCone(cone, {10, 10}));    // background beside it
   EXPECT_FALSE(InCone(cone, {80, 70}));
-  // Beyond the left side, also beyond the span of the border run (the body
-  // goes on above the image) and past the corners.
+  // Everything beyond the image is free, however far and on any side.
   EXPECT_TRUE(InCone(cone, {-5, 30}));
   EXPECT_TRUE(InCone(cone, {-5, -40}));
-  EXPECT_TRUE(InCone(cone, {-300, 300}));   // within the margin box (4 × 100 px)
-  EXPECT_FALSE(InCone(cone, {-1000, 40}));  // beyond it
-  // Beyond the sides nothing is cut by, the view still carves.
-  EXPECT_FALSE(InCone(cone, {50, -3}));
-  EXPECT_FALSE(InCone(cone, {150, 40}));
-  EXPECT_FALSE(InCone(cone, {50, 200}));
+  EXPECT_TRUE(InCone(cone, {-1000, 40}));
+  EXPECT_TRUE(InCone(cone, {50, -3}));
+  EXPECT_TRUE(InCone(cone, {150, 40}));
+  // Every ring point lies on the image (no margin box).
+  for (const auto& q : cone.rings[0]) {
+    EXPECT_GE(q.x(), -0.5);
+    EXPECT_LE(q.x(), 99.5);
+    EXPECT_GE(q.y(), -0.5);
+    EXPECT_LE(q.y(), 79.5);
+  }
   // No cone edge runs along the border where the object touches it.
   for (const Ring& r : cone.rings) {
     for (size_t k = 0; k < r.size(); ++k) {
@@ -112,17 +113,18 @@ TEST(ViewCone, BandAcrossTheImageSplitsTheBackground) {
   island.outer = Box(70, 30, 90, 40);
   island.Orient();
   const ViewCone cone = BuildViewCone(TestCamera(), {band, island}, 0, 0, NoJitter());
+  EXPECT_TRUE(cone.complement);
   EXPECT_EQ(cone.border_edges, 2u);
-  // Margin box, two background regions, the island.
-  ASSERT_EQ(cone.rings.size(), 4u);
-  EXPECT_EQ(Positive(cone), 2);
+  // Two background regions, the island.
+  ASSERT_EQ(cone.rings.size(), 3u);
+  EXPECT_EQ(Positive(cone), 1);
   EXPECT_TRUE(InCone(cone, {50, 40}));
   EXPECT_TRUE(InCone(cone, {80, 35}));
   EXPECT_FALSE(InCone(cone, {20, 40}));
   EXPECT_FALSE(InCone(cone, {80, 10}));
-  EXPECT_TRUE(InCone(cone, {50, -20}));   // beyond the cut top side
+  EXPECT_TRUE(InCone(cone, {50, -20}));
   EXPECT_TRUE(InCone(cone, {-20, -20}));
-  EXPECT_FALSE(InCone(cone, {-20, 40}));  // beyond the uncut left side
+  EXPECT_TRUE(InCone(cone, {-20, 40}));
 }
 
 TEST(ViewCone, CornerObjectAndHoleOfACutObject) {
@@ -132,19 +134,21 @@ TEST(ViewCone, CornerObjectAndHoleOfACutObject) {
   p.holes.push_back(Box(10, 10, 20, 20));
   p.Orient();
   const ViewCone cone = BuildViewCone(TestCamera(), {p}, 0, 0, NoJitter());
+  EXPECT_TRUE(cone.complement);
   EXPECT_TRUE(InCone(cone, {30, 30}));
   EXPECT_FALSE(InCone(cone, {15, 15}));
   EXPECT_FALSE(InCone(cone, {70, 60}));
   EXPECT_TRUE(InCone(cone, {-10, -10}));
   EXPECT_TRUE(InCone(cone, {-10, 60}));
   EXPECT_TRUE(InCone(cone, {70, -10}));
-  EXPECT_FALSE(InCone(cone, {120, 60}));
+  EXPECT_TRUE(InCone(cone, {120, 60}));
 }
 
 TEST(ViewCone, EmptyViewCarvesItsFrustumUnlessSkipped) {
   const ViewCone cone = BuildViewCone(TestCamera(), {}, 0, 0, NoJitter());
   EXPECT_TRUE(cone.constrains);
-  ASSERT_EQ(cone.rings.size(), 2u);
+  EXPECT_TRUE(cone.complement);
+  ASSERT_EQ(cone.rings.size(), 1u);  // the image rectangle
   EXPECT_FALSE(InCone(cone, {50, 40}));
   EXPECT_FALSE(InCone(cone, {0, 0}));
   EXPECT_TRUE(InCone(cone, {-3, 40}));
@@ -154,13 +158,12 @@ TEST(ViewCone, EmptyViewCarvesItsFrustumUnlessSkipped) {
   EXPECT_FALSE(BuildViewCone(TestCamera(), {}, 0, 0, skip).constrains);
 }
 
-TEST(ViewCone, ObjectFillingTheImageConstrainsNothingInIt) {
+TEST(ViewCone, ObjectFillingTheImageConstrainsNothing) {
   PolygonWithHoles p;
   p.outer = Box(-0.5, -0.5, 99.5, 79.5);
   const ViewCone cone = BuildViewCone(TestCamera(), {p}, 0, 0, NoJitter());
-  ASSERT_EQ(cone.rings.size(), 1u);  // the margin box only
-  EXPECT_TRUE(InCone(cone, {50, 40}));
-  EXPECT_TRUE(InCone(cone, {-30, 40}));
+  EXPECT_TRUE(cone.rings.empty());
+  EXPECT_FALSE(cone.constrains);
 }
 
 TEST(ViewCone, DistortedBorderIsUndistortedPiecewise) {
@@ -170,12 +173,13 @@ TEST(ViewCone, DistortedBorderIsUndistortedPiecewise) {
   p.outer = {{-0.5, 60}, {50, 60}, {50, 100}, {-0.5, 100}};
   p.Orient();
   const ViewCone cone = BuildViewCone(cam, {p}, 0, 0, NoJitter());
-  ASSERT_EQ(cone.rings.size(), 2u);
+  ASSERT_EQ(cone.rings.size(), 1u);
   // The background ring follows the undistorted (curved) border with many
-  // points, and every undistorted image pixel lies inside the margin box.
-  EXPECT_GT(cone.rings[1].size(), 10u);  // the cut left side, every 16 px
+  // points.
+  EXPECT_GT(cone.rings[0].size(), 10u);
   EXPECT_TRUE(InCone(cone, cam.UndistortPixel({25, 80})));
   EXPECT_FALSE(InCone(cone, cam.UndistortPixel({150, 30})));
+  EXPECT_FALSE(InCone(cone, cam.UndistortPixel({1, 1})));
   EXPECT_TRUE(InCone(cone, cam.UndistortPixel({-0.5, 0}) + Eigen::Vector2d(-2, 0)));
 }
 
@@ -196,12 +200,14 @@ TEST(ViewCone, JitterIsDeterministicAndTiny) {
   }
 }
 
-TEST(ViewCone, DefaultPushesBorderRunsOutOverTheirSpan) {
+TEST(ViewCone, BoundedConesPushBorderRunsOutOverTheirSpan) {
   PolygonWithHoles p;
   p.outer = {{-0.5, 20}, {30, 20}, {30, 50}, {-0.5, 50}};
   p.Orient();
   EpvhOptions o;
   o.jitter_px = 0;
+  o.free_outside_image = false;
+  o.skip_empty_views = true;
   const ViewCone cone = BuildViewCone(TestCamera(), {p}, 0, 0, o);
   ASSERT_EQ(cone.rings.size(), 1u);
   EXPECT_TRUE(InCone(cone, {10, 30}));
