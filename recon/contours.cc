@@ -25,7 +25,23 @@ Status ContourOptions::Validate() const {
     return InvalidArgumentError("simplify_inward_px must be finite and >= 0");
   if (!(background_margin_px >= 0.0 && background_margin_px < 0.5))
     return InvalidArgumentError("background_margin_px must be in [0, 0.5)");
+  if (!(corner_offset_px >= 0.0 && corner_offset_px < 0.5))
+    return InvalidArgumentError("corner_offset_px must be in [0, 0.5)");
+  if (!(corner_inward_px >= 0.0) || !std::isfinite(corner_inward_px))
+    return InvalidArgumentError("corner_inward_px must be finite and >= 0");
   return Status::Ok();
+}
+
+ContourOptions ContourOptions::OutlineBound() {
+  ContourOptions o;
+  o.outward_offset_px = 0.4;
+  o.simplify_tolerance_px = 0.5;
+  o.simplify_inward_px = 0.15;
+  o.keep_background_outside = true;
+  o.background_margin_px = 0.05;
+  o.corner_offset_px = 0.18;
+  o.corner_inward_px = 0.1;
+  return o;
 }
 
 namespace {
@@ -34,11 +50,15 @@ namespace {
 constexpr int kDx[4] = {1, 0, -1, 0};
 constexpr int kDy[4] = {0, 1, 0, -1};
 
+constexpr size_t kBgPerPoint = 3;
+
 struct RawLoop {
   std::vector<Eigen::Vector2d> points;  // crack midpoints, original pixel coordinates
-  // Centre of the background pixel across each crack (NaN for cracks on the
-  // image border, whose background pixel lies outside the image).
+  // Per point, kBgPerPoint centres of background pixels next to it (NaN where
+  // none; pixels outside the image are none): the one across the crack
+  // (midpoints), or those around the corner (mitred corners).
   std::vector<Eigen::Vector2d> background;
+  std::vector<uint8_t> corner;  // per point: a convex corner point (else a crack midpoint)
   double crack_area = 0.0;              // signed area of the crack polygon (pixels)
   int left_pixel = 0;                   // padded index of a foreground pixel on its left
 };
@@ -92,7 +112,13 @@ inline void StartCorner(int px, int py, int d, int& cx, int& cy) {
   }
 }
 
-std::vector<RawLoop> TraceCracks(const Padded& img, double offset) {
+// One point per crack, its midpoint moved `offset` towards the background
+// pixel across it; with corner_offset > 0, also one point at every convex
+// corner of the crack path (the foreground pixel's square corner, moved
+// corner_offset along both cracks' outward normals): a true outline may
+// protrude there towards the diagonal background centre, which midpoints cut
+// off by up to 0.35 px more (ContourOptions::corner_offset_px).
+std::vector<RawLoop> TraceCracks(const Padded& img, double offset, double corner_offset) {
   const int w = img.w(), h = img.h();
   std::vector<uint8_t> visited(size_t(w) * h, 0);  // bit d: crack on side d traced
   std::vector<RawLoop> loops;
@@ -119,7 +145,10 @@ std::vector<RawLoop> TraceCracks(const Padded& img, double offset) {
           const bool on_border = bx == 0 || by == 0 || bx == w - 1 || by == h - 1;
           const double o = on_border ? 0.0 : offset;
           loop.points.emplace_back(cx + 0.5 * kDx[d] - 1.5 + o * kDy[d], cy + 0.5 * kDy[d] - 1.5 - o * kDx[d]);
+          loop.corner.push_back(0);
           loop.background.push_back(on_border ? Eigen::Vector2d(NAN, NAN) : Eigen::Vector2d(bx - 1.0, by - 1.0));
+          for (size_t k = 1; k < kBgPerPoint; ++k) loop.background.emplace_back(NAN, NAN);
+          const int d_in = d, bx_in = bx, by_in = by;
           loop.crack_area += 0.5 * (double(cx) * ey - double(ex) * cy);
           // 8-connected foreground: turn right into a diagonal foreground pixel,
           // else go straight, else turn left.
@@ -130,6 +159,19 @@ std::vector<RawLoop> TraceCracks(const Padded& img, double offset) {
             d = (d + 3) & 3;
           } else if (!img.fg(alx, aly)) {
             d = (d + 1) & 3;
+            // A convex corner of the foreground at (ex, ey): the background
+            // pixels across both cracks and the diagonal one (arx, ary).
+            int bx2, by2;
+            RightPixel(ex, ey, d, bx2, by2);
+            auto inside = [&](int x, int y) { return x >= 1 && y >= 1 && x < w - 1 && y < h - 1; };
+            if (corner_offset > 0 && !on_border && inside(bx2, by2) && inside(arx, ary)) {
+              loop.points.emplace_back(ex - 1.5 + corner_offset * (kDy[d_in] + kDy[d]),
+                                       ey - 1.5 - corner_offset * (kDx[d_in] + kDx[d]));
+              loop.corner.push_back(1);
+              loop.background.emplace_back(bx_in - 1.0, by_in - 1.0);
+              loop.background.emplace_back(bx2 - 1.0, by2 - 1.0);
+              loop.background.emplace_back(arx - 1.0, ary - 1.0);
+            }
           }
           cx = ex;
           cy = ey;
@@ -164,7 +206,7 @@ double PointSegmentDistance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
 // it reach.
 void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol_in, double tol_out,
                     std::vector<uint8_t>& keep, const std::vector<Eigen::Vector2d>* background = nullptr,
-                    double bg_margin = 0.0) {
+                    double bg_margin = 0.0, const std::vector<uint8_t>* corner = nullptr, double tol_corner = 0.0) {
   const size_t n = pts.size();
   std::vector<std::pair<size_t, size_t>> stack{{first, last}};
   while (!stack.empty()) {
@@ -185,10 +227,12 @@ void DouglasPeucker(const Ring& pts, size_t first, size_t last, double tol_in, d
       const double side = ab.x() * ap.y() - ab.y() * ap.x();
       double dist = std::sqrt(PointSegmentDistance2(pts[i], pa, pts[b]));
       if (len > 0 && side < 0) dist = -dist;
-      double excess = dist >= 0 ? dist - tol_out : -dist - tol_in;
+      const double t_in = corner && (*corner)[i] ? tol_corner : tol_in;
+      double excess = dist >= 0 ? dist - tol_out : -dist - t_in;
       if (background) {
-        const Eigen::Vector2d& g = (*background)[i];
-        if (!std::isnan(g.x())) {
+        for (size_t q = 0; q < kBgPerPoint; ++q) {
+          const Eigen::Vector2d& g = (*background)[i * kBgPerPoint + q];
+          if (std::isnan(g.x())) continue;
           const Eigen::Vector2d ag = g - pa;
           double dg = std::sqrt(PointSegmentDistance2(g, pa, pts[b]));
           if (len > 0 && ab.x() * ag.y() - ab.y() * ag.x() < 0) dg = -dg;
@@ -297,12 +341,20 @@ Ring PushOut(const Ring& base, const std::vector<size_t>& kept) {
 // rings are refined); `background` (aligned with `raw`) enables the
 // background-centre constraint of DouglasPeucker.
 Ring Simplify(const Ring& raw, double tol, double tol_in, bool contain, int width, int height,
-              const std::vector<Eigen::Vector2d>* background = nullptr, double bg_margin = 0.0) {
+              const std::vector<Eigen::Vector2d>* background = nullptr, double bg_margin = 0.0,
+              const std::vector<uint8_t>* corner = nullptr, double tol_corner = 0.0) {
   if (raw.size() <= 3) return raw;
-  if (tol <= 0.0) return RemoveCollinear(raw);
+  if (tol <= 0.0) {
+    if (!corner) return RemoveCollinear(raw);
+    Ring mids;  // corner points only serve the simplification
+    for (size_t i = 0; i < raw.size(); ++i) {
+      if (!(*corner)[i]) mids.push_back(raw[i]);
+    }
+    return RemoveCollinear(mids);
+  }
   // The background constraint refers to the raw points; exactly collinear
   // points are dropped by the simplification itself.
-  Ring base = background ? raw : RemoveCollinear(raw);
+  Ring base = background || corner ? raw : RemoveCollinear(raw);
   if (base.size() <= 3) return base;
   const size_t n = base.size();
   std::vector<uint8_t> keep(n, 0);
@@ -319,7 +371,8 @@ Ring Simplify(const Ring& raw, double tol, double tol_in, bool contain, int widt
   if (anchors.size() >= 2) {
     for (size_t a : anchors) keep[a] = 1;
     for (size_t k = 0; k < anchors.size(); ++k) {
-      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol_in, tol, keep, background, bg_margin);
+      DouglasPeucker(base, anchors[k], anchors[(k + 1) % anchors.size()], tol_in, tol, keep, background, bg_margin,
+                     corner, tol_corner);
     }
   } else {
     // Anchor the closed ring at point 0 and the point farthest from it.
@@ -333,8 +386,8 @@ Ring Simplify(const Ring& raw, double tol, double tol_in, bool contain, int widt
       }
     }
     keep[0] = keep[far] = 1;
-    DouglasPeucker(base, 0, far, tol_in, tol, keep, background, bg_margin);
-    DouglasPeucker(base, far, 0, tol_in, tol, keep, background, bg_margin);
+    DouglasPeucker(base, 0, far, tol_in, tol, keep, background, bg_margin, corner, tol_corner);
+    DouglasPeucker(base, far, 0, tol_in, tol, keep, background, bg_margin, corner, tol_corner);
   }
   std::vector<size_t> kept;
   for (size_t i = 0; i < n; ++i) {
@@ -456,7 +509,7 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
   Stopwatch watch;
   Contours result;
   Padded padded(mask, options.threshold);
-  std::vector<RawLoop> loops = TraceCracks(padded, options.outward_offset_px);
+  std::vector<RawLoop> loops = TraceCracks(padded, options.outward_offset_px, options.corner_offset_px);
 
   // Component of each loop and component areas (8-connected foreground).
   cv::Mat fg(padded.h(), padded.w(), CV_8U, padded.data());
@@ -512,9 +565,14 @@ Result<Contours> ExtractContours(const ImageView& mask, const ContourOptions& op
   const double in_share = options.simplify_tolerance_px > 0
                               ? std::min(1.0, options.simplify_inward_px / options.simplify_tolerance_px)
                               : 1.0;
+  const double corner_share = options.simplify_tolerance_px > 0
+                                  ? std::min(1.0, options.corner_inward_px / options.simplify_tolerance_px)
+                                  : 1.0;
   auto simplify = [&](const RingRef& r) {
+    const bool corners = options.corner_offset_px > 0;
     return Simplify(r.raw->points, r.tol, in_share * r.tol, options.contain_traced, mask.width, mask.height,
-                    options.keep_background_outside ? &r.raw->background : nullptr, options.background_margin_px);
+                    options.keep_background_outside ? &r.raw->background : nullptr, options.background_margin_px,
+                    corners ? &r.raw->corner : nullptr, corner_share * r.tol);
   };
   for (auto& r : refs) r.ring = simplify(r);
   for (int round = 0; round < 8; ++round) {

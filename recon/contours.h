@@ -10,8 +10,13 @@
 // background centres, and a contour inside it cuts the truth out of the hull.
 // The polygon still separates inside from outside pixel centres, so a hull that
 // reprojects onto it rasterises back to the mask. Simplification is
-// Douglas–Peucker (optionally one-sided: contain_traced). Foreground is 8-connected (diagonal pixels belong to one object),
-// background 4-connected.
+// Douglas–Peucker (optionally one-sided: contain_traced), with separate
+// tolerances outwards and inwards, optionally never covering a background
+// pixel centre (keep_background_outside: the simplified polygon still
+// rasterises to the mask) and seeing the convex pixel corners (corner points:
+// a true corner may protrude there). ContourOptions::OutlineBound() combines
+// them to hold a true outline within 0.5 px. Foreground is 8-connected
+// (diagonal pixels belong to one object), background 4-connected.
 #pragma once
 
 #include <vector>
@@ -36,6 +41,15 @@ struct ContourOptions {
   // boundary at least background_margin_px outside, so the contour rasterises
   // back to the mask at pixel centres however far outwards it may reach.
   bool keep_background_outside = false;
+  // Convex corners of the pixel boundary: a true outline can protrude past
+  // the corner of a foreground pixel towards the diagonal background centre,
+  // which the midpoint polygon cuts off. With corner_offset_px > 0 the
+  // simplification also sees a point at each convex corner (the square corner
+  // moved this far along both crack normals) and may cut at most
+  // corner_inward_px inside it: a simplified edge then keeps such a corner
+  // unless it passes close by it. 0 disables the corner points.
+  double corner_offset_px = 0.0;
+  double corner_inward_px = 0.35;
   double background_margin_px = 0.05;
   // One-sided simplification: after Douglas–Peucker each simplified edge is
   // moved outwards until it holds every traced point between its ends, so the
@@ -61,6 +75,16 @@ struct ContourOptions {
   int threshold = 127;
 
   Status Validate() const;
+
+  // Contours that keep the true outline of a pixel-centre-sampled mask within
+  // 0.5 px in the ground-truth test (issue 4, acceptance 2: worst 0.24 / 0.49
+  // / 0.48 px on handshake / juggle / enter_exit, hull IoU against the true
+  // masks 0.99999+), at about 4× the contour vertices of the defaults: offset
+  // 0.4, inward tolerance 0.15, background centres kept outside, a point at
+  // every convex corner (0.18 out, cut at most 0.1). Why it costs vertices: a
+  // true corner reaching into the diagonal background pixel gives the same
+  // mask as a straight 45° edge, so every convex staircase corner is kept.
+  static ContourOptions OutlineBound();
 };
 
 struct ContourSummary {

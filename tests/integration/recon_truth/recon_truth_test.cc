@@ -1,6 +1,11 @@
 // Issue 4, acceptance 2: EPVH against the simulator's ground truth. 100 frames
 // of three simulated scenes (8 cameras, 640×480, the default room), each frame
-// through the live path's mask → contours (0.5 px) → EPVH:
+// through mask → contours → EPVH (default options: a camera constrains only
+// what it sees, recon/epvh.h). Contours: ContourOptions::OutlineBound(), the
+// profile that holds a true outline within 0.5 px (recon/contours.h; the
+// defaults, 0.5 px Douglas–Peucker both ways at 4× fewer vertices, give
+// handshake 0.537 / juggle 0.879 / enter_exit 1.09 px, mean IoU 0.9926 /
+// 0.9916 / 0.9855):
 //
 //   handshake  34 frames, 24..90 step 2: two actors whose right hands touch
 //              (the hands meet from 0.9 s to 3.1 s of each 4 s cycle).
@@ -19,8 +24,8 @@
 //    e_i(X) = 0 if x_i ∈ H_i, else the image distance from x_i to H_i. The
 //    truth error of X is max_i e_i(X); every truth vertex of every frame must
 //    have error ≤ 0.5 px. Views that do not see X (behind, or outside the
-//    image) cannot bound it (EPVH pushes border edges out: the border is not an
-//    outline). Computed exactly: x_i ∈ H_i is an Embree occlusion ray
+//    image) cannot bound it (and EPVH lets them constrain nothing there).
+//    Computed exactly: x_i ∈ H_i is an Embree occlusion ray
 //    (recon/finishing.h MeshOccluder) from the
 //    camera centre through X over the whole line in front of the camera; the
 //    distance to H_i is the distance to the nearest projected rim edge of the
@@ -31,8 +36,8 @@
 //    (mask discretisation + simplification) or EPVH put the vertex outside.
 //    The input alone can exceed 0.5 px: crack midpoints lie up to 0.5 px (more
 //    at corners) inside the true outline of a pixel-centre-sampled mask, and
-//    Douglas–Peucker at 0.5 px can cut up to 0.5 px more (the contours move
-//    the midpoints 0.3 px outwards: recon/contours.h outward_offset_px).
+//    Douglas–Peucker can cut inwards by its tolerance; a contour error in a
+//    far view grows by the depth ratio in a near one (enter_exit: 3×).
 //  * Exactness (a sharper check of EPVH alone): a truth vertex whose projection
 //    lies inside the contour polygon of every view that sees it is inside the
 //    exact visual hull of the input, so its viewing ray in every view must meet
@@ -143,15 +148,6 @@ std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> RimEdges(const Triangle
 struct SceneSpec {
   const char* motion;
   int first, count, step;
-  // Known gap of issue 4: by default a camera carves what lies outside its
-  // image beyond the span of its silhouette's border runs, and an empty view
-  // constrains nothing. EpvhOptions::free_outside_image frees what a camera
-  // does not see, but EPVH's cones lie in one image plane each, so what lies
-  // behind or far beside a camera stays carved and a camera centre can fall
-  // inside the hull (recon/view_cone.h); enter_exit's actor walks in past the
-  // ring cameras. Such a scene asserts closed and manifold frames only and
-  // prints the other figures against their targets.
-  bool border_gap = false;
 };
 
 struct FrameFigures {
@@ -178,14 +174,18 @@ struct FrameFigures {
   size_t complement_views = 0;
 };
 
-// The contour options under test: the defaults, or (experiments)
-// HULLCAST_TRUTH_CONTOURS="offset,tolerance,inward,background_margin" with a
-// negative margin turning the background constraint off.
+// The contour options under test: OutlineBound(), or (experiments)
+// HULLCAST_TRUTH_CONTOURS="offset,tolerance,inward,background_margin[,corner
+// offset,corner inward]" with a negative margin turning the background
+// constraint off and a corner offset of 0 the corner points.
+// HULLCAST_TRUTH_NO_VOXELS skips voxel carving (the volume check then fails).
 ContourOptions TruthContourOptions() {
-  ContourOptions o;
+  ContourOptions o = ContourOptions::OutlineBound();
   if (const char* e = std::getenv("HULLCAST_TRUTH_CONTOURS")) {
-    double off, tol, in, bg;
-    if (std::sscanf(e, "%lf,%lf,%lf,%lf", &off, &tol, &in, &bg) == 4) {
+    double off, tol, in, bg, coff = 0, cin = 0.35;
+    if (std::sscanf(e, "%lf,%lf,%lf,%lf,%lf,%lf", &off, &tol, &in, &bg, &coff, &cin) >= 4) {
+      o.corner_offset_px = coff;
+      o.corner_inward_px = cin;
       o.outward_offset_px = off;
       o.simplify_tolerance_px = tol;
       o.simplify_inward_px = in;
@@ -304,6 +304,19 @@ FrameFigures CheckFrame(const sim::Studio& studio, int frame) {
                     "mask polygons %zu\n",
                     c, z, x ? x->x() : NAN, x ? x->y() : NAN, x && cams[c].InImage(*x), Hits(rays, cams[c].Center(), X),
                     x ? OutsideDistance(views[c].silhouette, *x) : NAN, views[c].silhouette.size());
+        if (x && cams[c].InImage(*x) && OutsideDistance(views[c].silhouette, *x) > 0.25) {
+          // The mask around the projection (# foreground), to tell a sub-pixel
+          // feature from a contour that cuts inwards.
+          const int px = int(std::lround(x->x())), py = int(std::lround(x->y()));
+          for (int y = py - 3; y <= py + 3; ++y) {
+            std::printf("    ");
+            for (int xx = px - 5; xx <= px + 5; ++xx) {
+              const bool in = y >= 0 && xx >= 0 && y < masks[c].rows && xx < masks[c].cols && masks[c].at<uint8_t>(y, xx) > 127;
+              std::printf("%c", xx == px && y == py ? (in ? '@' : 'o') : (in ? '#' : '.'));
+            }
+            std::printf("\n");
+          }
+        }
       }
     }
   } else {
@@ -427,14 +440,8 @@ void RunScene(const SceneSpec& spec) {
   std::fflush(stdout);
 
   EXPECT_TRUE(not_closed.empty()) << spec.motion << ": frames not closed and manifold:" << not_closed;
-  if (spec.border_gap) return;  // see SceneSpec::border_gap: the rest is printed above
-  // The masks are rasterised at pixel centres and contours simplified at
-  // 0.5 px, so EPVH's own input already lies up to about 1 px inside the
-  // truth: the literal 0.5 px target is printed above; what the hull itself
-  // may add to its input's offset is held to 0.5 px here.
-  EXPECT_LE(beyond_input, kTruthTolerancePx) << spec.motion << ": frames with truth vertices beyond "
-                                             << kTruthTolerancePx << " px (frame(vertices, worst, worst outside the "
-                                             << "input contours)):" << truth_out;
+  EXPECT_TRUE(truth_met) << spec.motion << ": frames with truth vertices beyond " << kTruthTolerancePx
+                         << " px (frame(vertices, worst, worst outside the input contours)):" << truth_out;
   EXPECT_TRUE(exact) << spec.motion << ": frames where truth vertices inside every input cone are outside "
                      << "the hull (frame(vertices, worst px)):" << misses;
   EXPECT_GE(mean_iou, kMeanIouTarget) << spec.motion;
@@ -443,7 +450,7 @@ void RunScene(const SceneSpec& spec) {
 }
 
 TEST(ReconTruth, HandshakeTwoActorsTouching) { RunScene({"handshake", 24, 34, 2}); }
-TEST(ReconTruth, EnterExitActorLeavingTheViews) { RunScene({"enter_exit", 0, 33, 3, /*border_gap=*/true}); }
+TEST(ReconTruth, EnterExitActorLeavingTheViews) { RunScene({"enter_exit", 0, 33, 3}); }
 TEST(ReconTruth, JuggleHeldAndThrownClub) { RunScene({"juggle", 0, 33, 3}); }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -235,6 +236,62 @@ TEST(Contours, RejectsBadInput) {
   ASSERT_TRUE(g.ok());
   ASSERT_EQ(g->silhouette.size(), 1u);
   EXPECT_EQ(g->summary.border_edges, g->silhouette[0].outer.size());
+}
+
+}  // namespace
+}  // namespace hullcast::recon
+namespace hullcast::recon {
+namespace {
+
+// Pixel centres inside the (simplified) contour polygons.
+cv::Mat RasterizeSilhouette(const Silhouette& s, int w, int h) {
+  cv::Mat out(h, w, CV_8U, cv::Scalar(0));
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) out.at<uint8_t>(y, x) = Contains(s, Eigen::Vector2d(x, y)) ? 255 : 0;
+  }
+  return out;
+}
+
+TEST(Contours, OutlineBoundRasterisesBackToTheMaskAndKeepsCorners) {
+  // Random blobs: with the background centres kept outside, the simplified
+  // contour still separates foreground from background centres exactly.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  const ContourOptions bound = ContourOptions::OutlineBound();
+  ASSERT_TRUE(bound.Validate().ok());
+  size_t bound_vertices = 0, default_vertices = 0;
+  for (int t = 0; t < 20; ++t) {
+    cv::Mat m(80, 90, CV_8U, cv::Scalar(0));
+    for (int k = 0; k < 4; ++k) {
+      cv::ellipse(m, {int(20 + 50 * u(rng)), int(20 + 40 * u(rng))}, {int(4 + 15 * u(rng)), int(3 + 12 * u(rng))},
+                  180 * u(rng), 0, 360, cv::Scalar(255), -1);
+    }
+    auto c = ExtractContours(m, bound);
+    auto d = ExtractContours(m);
+    ASSERT_TRUE(c.ok() && d.ok());
+    bound_vertices += c->summary.vertices;
+    default_vertices += d->summary.vertices;
+    const cv::Mat r = RasterizeSilhouette(c->silhouette, m.cols, m.rows);
+    EXPECT_EQ(cv::countNonZero(r != m), 0) << "case " << t;
+  }
+  EXPECT_GT(bound_vertices, default_vertices);
+  // A square: its corners stay (0.18 px beyond each pixel corner, diagonally),
+  // where midpoints cut them by 0.35 px.
+  cv::Mat sq(20, 20, CV_8U, cv::Scalar(0));
+  sq(cv::Rect(5, 5, 8, 8)).setTo(255);  // pixel centres 5..12
+  auto c = ExtractContours(sq, bound);
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->silhouette.size(), 1u);
+  double best = 1e9;
+  for (const auto& v : c->silhouette[0].outer) best = std::min(best, (v - Eigen::Vector2d(4.5 - 0.18, 4.5 - 0.18)).norm());
+  EXPECT_LT(best, 1e-9);
+  // Invalid corner options are refused.
+  ContourOptions bad = bound;
+  bad.corner_offset_px = 0.5;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = bound;
+  bad.simplify_inward_px = -1;
+  EXPECT_FALSE(bad.Validate().ok());
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // never crash, ≥ 99.9 % of the non-empty outputs must be closed and manifold,
 // and its summary must report the others as such.
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -92,7 +93,10 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
     auto r = ComputeEpvh(views, opt);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
     fallbacks += r->summary.bounded_fallback;
-    if (getenv("STRESS_DEBUG") && r->summary.complement_views > 0) std::printf("case %d kind %d: %s | %s\n", i, kind, r->summary.ToString().c_str(), r->summary.warnings.empty() ? "" : r->summary.warnings.back().c_str());
+    if (std::getenv("HULLCAST_STRESS_DEBUG") && r->summary.complement_views > 0) {  // one line per such case
+      std::printf("case %d kind %d: %s | %s\n", i, kind, r->summary.ToString().c_str(),
+                  r->summary.warnings.empty() ? "" : r->summary.warnings.back().c_str());
+    }
     complement += r->summary.complement_views > 0;
     const EpvhSummary& s = r->summary;
     degenerate += s.degenerate_total();
@@ -119,7 +123,10 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
   EXPECT_EQ(reported_right, nonempty);
   // (The 100 even kind-2 cases are empty by design: the blind camera carves.)
   EXPECT_GT(nonempty, kCases * 3 / 4 - kCases / 10);
-  // Issue 4 asks for >= 99.9 %. Measured here: 835 of 835 non-empty hulls.
+  // Issue 4 asks for >= 99.9 %. Measured here: 740 of 740 non-empty hulls
+  // (174 cases with complement cones kept, 105 recomputed with bounded cones:
+  // zoomed kind-3 rigs whose views are all cut by the border leave the hull
+  // unbounded).
   // (Earlier failures: two holes bridged to one vertex in the face
   // triangulation, and kind-4 stars whose hole lies outside the outer ring,
   // an invalid silhouette that EPVH now ignores and counts as invalid_holes.)
