@@ -22,7 +22,11 @@
 // its in-image background: behind it and beyond its image is free, and the
 // only faces it adds lie over the contours and over the border pieces where
 // background meets the border. A view that sees every object whole keeps its
-// plain silhouette cone, which bounds the hull. Where that leaves the hull
+// plain silhouette cone, which bounds the hull (the intersection of
+// complement cones alone is unbounded: above and below a ring of cameras lies
+// space no camera sees). Assumed: a view that sees one object whole and none
+// cut by its border sees every object (an object wholly outside such a view
+// is carved by it, as before). Where that leaves the hull
 // unbounded or a camera centre inside it (degenerate rigs: viewing edges that
 // start at a centre or run to infinity, walks without end, a result that is
 // not closed and manifold), the frame is recomputed with the bounded cones of

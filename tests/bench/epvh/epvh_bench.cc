@@ -76,6 +76,12 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
     if (parallel && g_profile) continue;
     EpvhOptions opt;
     opt.parallel = parallel;
+    // EPVH_BENCH_BOUNDED=1: the bounded cones of free_outside_image = false
+    // (the semantics before a camera constrained only what it sees).
+    if (const char* b = std::getenv("EPVH_BENCH_BOUNDED"); b && std::atoi(b) != 0) {
+      opt.free_outside_image = false;
+      opt.skip_empty_views = true;
+    }
     Best best;
     std::vector<double> all;
     double best_cpu = 1e300;

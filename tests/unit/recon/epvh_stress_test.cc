@@ -124,7 +124,7 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
   // (The 100 even kind-2 cases are empty by design: the blind camera carves.)
   EXPECT_GT(nonempty, kCases * 3 / 4 - kCases / 10);
   // Issue 4 asks for >= 99.9 %. Measured here: 740 of 740 non-empty hulls
-  // (174 cases with complement cones kept, 105 recomputed with bounded cones:
+  // (279 cases with complement cones, 105 of them recomputed with bounded cones:
   // zoomed kind-3 rigs whose views are all cut by the border leave the hull
   // unbounded).
   // (Earlier failures: two holes bridged to one vertex in the face
