@@ -7,6 +7,7 @@
 #include <numeric>
 #include <optional>
 #include <sstream>
+#include <unordered_map>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -56,6 +57,8 @@ Status TrackerOptions::Validate() const {
   if (refresh_frames < 0) return InvalidArgumentError("tracker: refresh_frames must be >= 0");
   if (!share(refresh_match_overlap)) return InvalidArgumentError("tracker: refresh_match_overlap not in [0,1]");
   if (!share(refresh_keep_contained)) return InvalidArgumentError("tracker: refresh_keep_contained not in [0,1]");
+  if (!share(refresh_overlay_keep)) return InvalidArgumentError("tracker: refresh_overlay_keep not in [0,1]");
+  if (!share(refresh_overlay_new)) return InvalidArgumentError("tracker: refresh_overlay_new not in [0,1]");
   if (!share(refresh_mutual_overlap)) return InvalidArgumentError("tracker: refresh_mutual_overlap not in [0,1]");
   if (refresh_retire_after < 1) return InvalidArgumentError("tracker: refresh_retire_after must be >= 1");
   if (min_vertices < 4 || min_faces < 4) return InvalidArgumentError("tracker: min_vertices and min_faces must be >= 4");
@@ -119,6 +122,7 @@ std::vector<std::vector<uint32_t>> FlaggedRegions(const VertexGraph& graph, cons
   }
   return regions;
 }
+
 
 }  // namespace
 
@@ -375,12 +379,29 @@ void Tracker::ComputeCover(const FrameGeometry& frame, Cover* cover) const {
   }
 }
 
+void Tracker::RetireAtRefresh(const std::vector<uint8_t>& retire, TrackerSummary* s) {
+  std::vector<std::unique_ptr<LiveSegment>> kept;
+  for (size_t j = 0; j < segments_.size(); ++j) {
+    if (retire[j]) {
+      ++s->retired_segments;
+      ++s->drift_retired;
+    } else {
+      kept.push_back(std::move(segments_[j]));
+    }
+  }
+  segments_ = std::move(kept);
+}
+
 void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segmentation, FrameId frame_id,
                       Cover* cover, TrackerSummary* s) {
   // Each static segment is matched to the live segment whose primary region
   // it shares most (score: shared / union), one to one, best scores first.
   const auto& cands = segmentation.segments;
   const size_t n_live = segments_.size();
+  if (options_.refresh_overlay) {
+    RefreshOverlay(frame, segmentation, frame_id, *cover, s);
+    return;
+  }
   // Static segments overlap; they are compared by their primary regions (a
   // partition of the frame, like the live segments' primary regions), so the
   // band a segment shares with its neighbours does not decide its match.
@@ -482,16 +503,7 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
                                options_.refresh_keep_contained * static_cast<double>(primary_size[j]);
     retire[j] = !contained && segments_[j]->unmatched_refreshes >= options_.refresh_retire_after ? 1 : 0;
   }
-  std::vector<std::unique_ptr<LiveSegment>> kept;
-  for (size_t j = 0; j < n_live; ++j) {
-    if (retire[j]) {
-      ++s->retired_segments;
-      ++s->drift_retired;
-    } else {
-      kept.push_back(std::move(segments_[j]));
-    }
-  }
-  segments_ = std::move(kept);
+  RetireAtRefresh(retire, s);
   // An unmatched static segment is added unless a live segment kept without
   // a match (one contained in a merged static segment) already holds most of
   // its region in this frame's cover (§3.4.1's repetition rule). Matched
@@ -516,6 +528,128 @@ void Tracker::Refresh(const FrameGeometry& frame, const SegmentationResult& segm
     std::vector<uint32_t> vs;
     for (const VertexId v : cands[c].vertices) vs.push_back(v.value);
     AddSegment(frame, vs, cands[c].kind, frame_id, &segmentation.primary, static_cast<int32_t>(c));
+    ++s->new_segments;
+  }
+}
+
+void Tracker::RefreshOverlay(const FrameGeometry& frame, const SegmentationResult& segmentation, FrameId frame_id,
+                             const Cover& cover, TrackerSummary* s) {
+  // Overlay of the two partitions of this frame: the live segments' primary
+  // regions and the static segments' primary regions. A cell is the set of
+  // vertices with live primary j and static primary c.
+  const size_t n = frame.size();
+  const size_t n_live = segments_.size();
+  const size_t n_cand = segmentation.segments.size();
+  std::vector<size_t> live_size(n_live, 0);
+  std::unordered_map<uint64_t, size_t> cell_size;
+  for (uint32_t v = 0; v < n; ++v) {
+    const int32_t j = cover.primary[v], c = segmentation.primary[v];
+    if (j < 0) continue;
+    ++live_size[static_cast<size_t>(j)];
+    if (c >= 0) ++cell_size[(uint64_t{static_cast<uint32_t>(j)} << 32) | static_cast<uint32_t>(c)];
+  }
+  std::vector<int32_t> keep_cell(n_live, -1);  // static segment whose cell the live one keeps
+  std::vector<size_t> best(n_live, 0);          // that cell's size
+  std::vector<size_t> region_size(n_cand, 0);
+  for (const int32_t c : segmentation.primary) {
+    if (c >= 0) ++region_size[static_cast<size_t>(c)];
+  }
+  std::vector<uint8_t> retire(n_live, 0);
+  {
+    // Identity by one-to-one matching on shared / union of the primary
+    // regions (best first): a live segment keeps its id only where this
+    // frame's cut shows the same part; the cell is what it keeps.
+    struct Pair {
+      double score;
+      uint32_t live, cand;
+    };
+    std::vector<Pair> pairs;
+    for (const auto& [key, size] : cell_size) {
+      const uint32_t j = static_cast<uint32_t>(key >> 32), c = static_cast<uint32_t>(key & 0xFFFFFFFFu);
+      pairs.push_back({static_cast<double>(size) / static_cast<double>(live_size[j] + region_size[c] - size), j, c});
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+      if (a.score != b.score) return a.score > b.score;
+      return std::make_pair(a.live, a.cand) < std::make_pair(b.live, b.cand);
+    });
+    std::vector<uint8_t> cand_used(n_cand, 0);
+    for (const Pair& p : pairs) {
+      if (p.score < options_.refresh_match_overlap) break;
+      if (keep_cell[p.live] >= 0 || cand_used[p.cand]) continue;
+      keep_cell[p.live] = static_cast<int32_t>(p.cand);
+      best[p.live] = cell_size[(uint64_t{p.live} << 32) | p.cand];
+      cand_used[p.cand] = 1;
+    }
+  }
+  // A matched live segment keeps its cell when that holds most of its
+  // region: the segment shrinks to what this frame's cut confirms, never
+  // grows across a static boundary. One unmatched, or whose cell holds less
+  // than `refresh_overlay_keep` of it (it straddles, or slid onto another
+  // part), stands for no part the frame shows: retired.
+  for (size_t j = 0; j < n_live; ++j) {
+    if (keep_cell[j] < 0 || best[j] < options_.region_min_vertices ||
+        static_cast<double>(best[j]) < options_.refresh_overlay_keep * static_cast<double>(live_size[j])) {
+      retire[j] = 1;
+      keep_cell[j] = -1;
+    }
+  }
+  std::vector<uint8_t> kept(n, 0);
+  std::vector<std::vector<uint32_t>> cell_vertices(n_live);
+  for (uint32_t v = 0; v < n; ++v) {
+    const int32_t j = cover.primary[v];
+    if (j >= 0 && keep_cell[static_cast<size_t>(j)] >= 0 && keep_cell[static_cast<size_t>(j)] == segmentation.primary[v]) {
+      kept[v] = 1;
+      cell_vertices[static_cast<size_t>(j)].push_back(v);
+    }
+  }
+  for (size_t j = 0; j < n_live; ++j) {
+    if (retire[j]) continue;
+    LiveSegment& seg = *segments_[j];
+    const Rigid3d seed_from_frame = seg.frame_from_seed.Inverse();
+    seg.seed_index.reset();
+    seg.Filter([](size_t) { return false; });
+    for (const uint32_t v : Subsample(cell_vertices[j], options_.max_points_per_segment)) {
+      seg.AddPoint(seed_from_frame * frame.positions()[v], seed_from_frame.rotation * frame.normals()[v],
+                   frame.Diameter(v), frame.Eccentricity(v), true);
+      seg.nearest_vertex.back() = v;
+    }
+    seg.Rebuild(options_.icp_points_per_segment);
+    ++s->refreshed_segments;
+  }
+  // What no kept cell holds, per static segment: its connected pieces of at
+  // least region_min_vertices and `refresh_overlay_new` of the static
+  // region become new segments (the part the frame shows and no live segment
+  // stands for); smaller ones are left to the cover (adoption).
+  std::vector<uint8_t> left(n, 0);
+  for (uint32_t v = 0; v < n; ++v) left[v] = !kept[v] && segmentation.primary[v] >= 0 ? 1 : 0;
+  RetireAtRefresh(retire, s);
+  const VertexGraph& graph = frame.graph();
+  std::vector<uint8_t> seen(n, 0);
+  std::vector<uint32_t> stack, piece;
+  for (uint32_t v = 0; v < n; ++v) {
+    if (!left[v] || seen[v]) continue;
+    const int32_t c = segmentation.primary[v];
+    piece.clear();
+    seen[v] = 1;
+    stack.assign(1, v);
+    while (!stack.empty()) {
+      const uint32_t u = stack.back();
+      stack.pop_back();
+      piece.push_back(u);
+      for (uint32_t e = graph.offsets[u]; e < graph.offsets[u + 1]; ++e) {
+        const uint32_t w = graph.targets[e];
+        if (left[w] && !seen[w] && segmentation.primary[w] == c) {
+          seen[w] = 1;
+          stack.push_back(w);
+        }
+      }
+    }
+    if (piece.size() < options_.region_min_vertices ||
+        static_cast<double>(piece.size()) < options_.refresh_overlay_new * static_cast<double>(region_size[static_cast<size_t>(c)])) {
+      continue;
+    }
+    std::sort(piece.begin(), piece.end());
+    AddSegment(frame, piece, segmentation.segments[static_cast<size_t>(c)].kind, frame_id, nullptr, 0);
     ++s->new_segments;
   }
 }
@@ -734,7 +868,24 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
   ComputeCover(*frame, &cover);
   s.ms_cover = Ms(cover_watch);
   ++frames_since_segmentation_;
-  if (options_.refresh_frames > 0 && !segments_.empty() && frames_since_segmentation_ >= options_.refresh_frames) {
+  bool refresh_due = options_.refresh_frames > 0 && frames_since_segmentation_ >= options_.refresh_frames;
+  if (options_.refresh_on_uncovered && options_.refresh_frames > 0 && !refresh_due && !segments_.empty()) {
+    // A large uncovered region segments this frame anyway (step 4): the
+    // refresh comes at no extra segmentation then, and the frame that shows
+    // something new (parts separating again after a contact) is the one
+    // whose cut the live segments should be checked against.
+    std::vector<uint8_t> flag(positions.size(), 0);
+    size_t flagged = 0;
+    for (size_t v = 0; v < positions.size(); ++v) flagged += flag[v] = cover.primary[v] < 0 ? 1 : 0;
+    if (flagged < options_.region_min_vertices) flag.clear();
+    for (const auto& r : FlaggedRegions(frame->graph(), flag)) {
+      if (r.size() >= options_.region_min_vertices) {
+        refresh_due = true;
+        break;
+      }
+    }
+  }
+  if (refresh_due && !segments_.empty()) {
     if (const SegmentationResult* r = segment_frame()) {
       Refresh(*frame, *r, frame_id, &cover, &s);
       Stopwatch again;

@@ -17,7 +17,12 @@
 //     or repetitions of a smaller segment throughout the window (the greedy
 //     cover of §3.4.1 over the window) are retired;
 //  3. each vertex takes the nearest segment within ε (its primary one) and
-//     every other segment within ε (overlaps);
+//     every other segment within ε (overlaps); every few frames, and on a
+//     frame with a large uncovered region, the frame's static cut (§2) is
+//     overlaid on the live segments' regions: a segment the cut confirms
+//     keeps its id and shrinks to the confirmed cell, one it does not is
+//     retired, and what no kept cell holds becomes new segments (§3.3.2's
+//     refinement with the frame's own segmentation as the evidence);
 //  4. vertices not within ε of any segment: a connected uncovered region of
 //     `region_min_vertices` or more (a new actor, a released prop, a part the
 //     tracking lost) triggers the static segmentation (§2) of the frame, whose
@@ -91,34 +96,53 @@ struct TrackerOptions {
   // `retire_after_frames` consecutive frames is retired (the part is gone).
   double retire_reliability = 0.3;
   int retire_after_frames = 5;
-  // Every `refresh_frames` frames (0 = never) the frame is segmented (§2) and
-  // each static segment is matched one to one with the live segment whose
-  // primary region it shares most (shared / union of the two primary
-  // regions ≥ refresh_match_overlap); a matched segment takes the static
-  // segment's vertices as its point set (same id, seed frame and pose). A
-  // live segment unmatched at `refresh_retire_after` refreshes in a row is
-  // retired; an unmatched static segment is added unless a kept unmatched
-  // live segment holds most of its primary region.
-  // Defaults measured on the simulator's dance and handshake through EPVH
-  // hulls (200 frames each): every 7 frames, match ≥ 0.5, retire at the
-  // first miss gave temporal coherence 0.906 / 0.921 (baseline 0.850 /
-  // 0.843) at Rand 0.932 / 0.967 (baseline's equal); every 5 frames 0.898 /
-  // 0.935 with 25 % more ids, every 4 0.927 / 0.936 with twice the ids on
-  // the handshake; retiring at the second miss keeps drifted segments
-  // (coherence 0.80-0.86).
-  int refresh_frames = 7;
+  // Every `refresh_frames` frames (0 = never) the frame is segmented (§2)
+  // and the live segments are checked against its cut. With
+  // `refresh_overlay` (the default) the two partitions of the frame — the
+  // live segments' primary regions and the static segments' primary
+  // regions — are overlaid: each static segment is matched one to one with
+  // the live segment whose primary region it shares most (shared / union ≥
+  // refresh_match_overlap, best first); a matched live segment keeps its id
+  // when the shared cell holds at least `refresh_overlay_keep` of its region
+  // and its point set becomes that cell (it shrinks to what the frame's cut
+  // confirms and never grows across a static boundary: a segment refined by
+  // the sequence, §3.3.2, is not undone by one frame that merges parts);
+  // otherwise it is retired (the cut no longer shows the part it stood for:
+  // a segment that slid or straddles two parts). The vertices of a static
+  // region that no kept cell holds form new segments, one per connected
+  // piece of at least `region_min_vertices` and `refresh_overlay_new` of the
+  // region; smaller pieces are left to the cover (adoption).
+  // Without `refresh_overlay` a matched segment takes the whole static
+  // segment as its point set and unmatched live segments are retired after
+  // `refresh_retire_after` refreshes (the options below).
+  // Measured on the simulator's dance and handshake through EPVH hulls (200
+  // frames each, hulls of main as of 84006a9 in their generated vertex order):
+  // see tests/integration/tracking_eval/tracking_eval_test.cc. Without
+  // refresh_on_uncovered: every 5 frames, keep 0.7, new 0.3 gave the dance
+  // coherence 0.911 at Rand 0.9345 (ids 357); every 7 frames 0.869 (ids
+  // 287); keep 0.5 0.882 (a re-cut segment keeps the id of a neighbouring
+  // part); keep 0.8 0.919 but Rand fell to the baseline's (0.931); new 0.15
+  // Rand 0.9358 but 20 % more ids. Replacing point sets (refresh_overlay
+  // false, every 7 frames) gave coherence 0.846 and Rand 0.928 (below the
+  // baseline's 0.931).
+  int refresh_frames = 5;
   double refresh_match_overlap = 0.5;
+  bool refresh_overlay = true;
+  double refresh_overlay_keep = 0.7;
+  double refresh_overlay_new = 0.3;
+  // A frame with an uncovered region of region_min_vertices or more (it is
+  // segmented for new segments anyway) is refreshed too.
+  bool refresh_on_uncovered = true;
   int refresh_retire_after = 1;
-  // An unmatched live segment whose primary region lies inside one static
-  // segment for at least this share is not retired (0 = off): it stands for
-  // a part the frame merged with others (§3.5). Measured: 0.8 raises the
-  // dance's Rand index to 0.935 (above the baseline) but its coherence
-  // falls to 0.85 (the kept segments slide over the merged parts), so off.
+  // Without refresh_overlay: an unmatched live segment whose primary region
+  // lies inside one static segment for at least this share is not retired
+  // (0 = off). Measured: 0.8 raises the dance's Rand index to 0.935 but its
+  // coherence falls to 0.85 (the kept segments slide over the merged parts).
   double refresh_keep_contained = 0.0;
-  // Leftover live and static segments that are each other's best match with
-  // at least this score are matched too (>= refresh_match_overlap = off).
-  // Measured: 0.3-0.45 cut the ids by a third but coherence falls to
-  // 0.83-0.89 on the dance (a re-cut segment keeps an id of another part), so off.
+  // Without refresh_overlay: leftover live and static segments that are each
+  // other's best match with at least this score are matched too (>=
+  // refresh_match_overlap = off). Measured: 0.3-0.45 cut the ids by a third
+  // but coherence falls to 0.83-0.89 on the dance, so off.
   double refresh_mutual_overlap = 1.0;
   // Report each segment's points in frame coordinates (TrackedSegment::points).
   bool report_points = false;
@@ -212,6 +236,10 @@ class Tracker {
   void ComputeCover(const FrameGeometry& frame, Cover* cover) const;
   void Refresh(const FrameGeometry& frame, const SegmentationResult& segmentation, FrameId frame_id, Cover* cover,
                TrackerSummary* summary);
+  // Drops the segments flagged in `retire` (indices into segments_), counted as drift retirements.
+  void RetireAtRefresh(const std::vector<uint8_t>& retire, TrackerSummary* summary);
+  void RefreshOverlay(const FrameGeometry& frame, const SegmentationResult& segmentation, FrameId frame_id,
+                      const Cover& cover, TrackerSummary* summary);
   // `static_primary` (per vertex) and `label`: the vertices whose primary
   // static segment is `label` are the segment's core (null: all are).
   void AddSegment(const FrameGeometry& frame, const std::vector<uint32_t>& vertices, SegmentKind kind,
