@@ -67,6 +67,9 @@ bool TcpAnswers(const std::string& host, int port) {
   return ok;
 }
 
+constexpr const char* kNice = "/usr/bin/nice";
+constexpr int kTrackNice = 5;  // CFS weight 335 against 1024 at nice 0
+
 int RunStudio(const StudioArgs& a, const CommandContext& ctx) {
   const std::string path = !a.config.empty() ? a.config : ctx.config_path;
   if (a.print_config) {
@@ -127,7 +130,17 @@ int RunStudio(const StudioArgs& a, const CommandContext& ctx) {
   add("recon-assembler", "recon", {"recon", "--role", "assembler"});
   for (int i = 0; i < recon_options->workers; ++i)
     add("recon-worker-" + std::to_string(i), "recon", {"recon", "--role", "worker", "--workers", "1"});
-  add("track", "track", {"track"});
+  if (ChildSpec* track = add("track", "track", {"track"}); track && access(kNice, X_OK) == 0) {
+    // Tracking is off the viewer's path (the gateway subscribes to the mesh
+    // stream itself) and costs more CPU per frame than a recon worker; on a
+    // host shared with recon and the gateway it yields to them, so a frame's
+    // reconstruction does not wait behind a tracking step (issue 6, item 7:
+    // trigger-to-browser latency). It still gets every idle cycle. nice(1)
+    // execs the daemon, so the pid the supervisor watches is the daemon's.
+    std::vector<std::string> argv = {kNice, "-n", std::to_string(kTrackNice)};
+    argv.insert(argv.end(), track->argv.begin(), track->argv.end());
+    track->argv = std::move(argv);
+  }
   // A simulated room opens on an empty stage (sim.empty_frames): the capture
   // daemon learns its background from the first capture.learn_frames of it.
   // Only the first start does: a restart loads the models it saved.

@@ -148,6 +148,7 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
     ++summary_.restarts;
     Log("recon")->info("assembler: frame id {} after {}: trigger count restarted", id, *newest_finished_);
     Flush(now_ns, out);
+    last_emitted_.reset();  // a new sequence: its first frame has no predecessor
     finished_.clear();
     finished_order_.clear();
     newest_finished_.reset();
@@ -261,6 +262,8 @@ void Assembler::CloseOne(std::map<uint64_t, OpenFrame>::iterator it, int64_t now
   set.set_schema_version(proto::kSchemaVersion);
   set.set_frame_id(f.frame_id);
   set.set_assembled_wall_ns(wall_clock_());
+  if (last_emitted_) set.set_previous_frame_id(*last_emitted_);
+  last_emitted_ = f.frame_id;
   bool partial = false;
   for (size_t i = 0; i < expected; ++i) {
     const std::string& cam = options_.expected_camera_ids[i];

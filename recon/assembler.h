@@ -24,6 +24,9 @@
 //    ViewSet.missing_camera_ids), or
 //  - earlier, when more than `max_frames_in_flight` frames are open and it is
 //    the oldest (same rule: partial if enough views, else dropped).
+// Each emitted ViewSet names the one emitted before it (previous_frame_id,
+// unset for the first and after a trigger-count restart), so the sequencer
+// knows which ids in between will never come and need not wait for them.
 // Frames leave in increasing frame id: closing a frame first closes every
 // open frame below it (by the same rule). Once a later frame is out the
 // earlier one could only reach the sequencer after it and be dropped there as
@@ -183,6 +186,7 @@ class Assembler {
   std::unordered_set<uint64_t> finished_;
   std::optional<uint64_t> newest_finished_;
   std::optional<uint64_t> forgotten_max_;             // largest id dropped from the history
+  std::optional<uint64_t> last_emitted_;              // id of the last ViewSet emitted
   std::vector<CameraStream> streams_;                 // by expected index
   double assembly_ms_sum_ = 0;
   AssemblerSummary summary_;

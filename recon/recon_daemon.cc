@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <thread>
 
@@ -65,7 +66,8 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   const YAML::Node& s = config.recon;
   std::set<std::string> keys = {"workers", "min_cameras", "deadline_ms", "max_frames_in_flight", "reorder_window",
                                  "max_wait_ms", "worker_queue", "push_hwm", "calibration", "summary_interval_s",
-                                 "epvh_parallel", "adaptive_wait", "absent_after_frames", "max_age_ms"};
+                                 "epvh_parallel", "adaptive_wait", "absent_after_frames", "max_age_ms",
+                                 "push_queue"};
   keys.insert(WorkerOptions::ConfigKeys().begin(), WorkerOptions::ConfigKeys().end());
   HC_RETURN_IF_ERROR(CheckKeys(s, keys, where));
   for (const auto& c : config.cameras) o.assembler.expected_camera_ids.push_back(c.id);
@@ -76,6 +78,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   int window = static_cast<int>(o.sequencer.reorder_window);
   double max_wait_ms = o.sequencer.max_wait_ns * 1e-6;
   int queue = static_cast<int>(o.worker_queue);
+  int push_queue = static_cast<int>(o.push_queue);
   // 25 frame periods (1 s at 25 Hz): far beyond a pool that keeps up, and
   // beyond a pool slowed down by a loaded host (EPVH at 250 ms was seen on
   // the shared 2-core CI machine, where tests expect every frame); it cuts
@@ -90,6 +93,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "worker_queue", where, &queue));
   HC_RETURN_IF_ERROR(ReadOptional(s, "max_age_ms", where, &max_age_ms));
   HC_RETURN_IF_ERROR(ReadOptional(s, "push_hwm", where, &o.push_hwm));
+  HC_RETURN_IF_ERROR(ReadOptional(s, "push_queue", where, &push_queue));
   HC_RETURN_IF_ERROR(ReadOptional(s, "calibration", where, &o.calibration));
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
@@ -100,6 +104,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   // Negative counts would wrap in size_t: reject them by name.
   for (auto [key, v] : {std::pair{"min_cameras", min_cameras}, std::pair{"max_frames_in_flight", in_flight},
                         std::pair{"reorder_window", window}, std::pair{"worker_queue", queue},
+                        std::pair{"push_queue", push_queue},
                         std::pair{"absent_after_frames", absent_after}}) {
     if (v < 0) return InvalidArgumentError(where + ": " + key + ": " + std::to_string(v) + " is negative");
   }
@@ -117,6 +122,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   // assembled time with the default slack: the assembler emits in id order
   // (recon/assembler.h), so no assembler deadline is added to it.
   o.worker_queue = static_cast<size_t>(queue);
+  o.push_queue = static_cast<size_t>(push_queue);
   if (Status st = o.Validate(); !st.ok()) return st.WithContext(where);
   return o;
 }
@@ -126,7 +132,8 @@ Status ReconOptions::Validate() const {
   HC_RETURN_IF_ERROR(assembler.Validate());
   HC_RETURN_IF_ERROR(sequencer.Validate());
   HC_RETURN_IF_ERROR(worker.Validate());
-  if (worker_queue == 0) return InvalidArgumentError("worker_queue must be at least 1");
+  if (worker_queue == 0 || worker_queue > 1024) return InvalidArgumentError("worker_queue must be in 1..1024");
+  if (push_queue == 0) return InvalidArgumentError("push_queue must be at least 1");
   if (push_hwm < 1) return InvalidArgumentError("push_hwm must be at least 1");
   if (!(summary_interval_s >= 0)) return InvalidArgumentError("summary_interval_s must not be negative");
   return Status::Ok();
@@ -156,55 +163,161 @@ Result<ReconRole> ParseReconRole(const std::string& name) {
 
 Result<std::unique_ptr<AssemblerDaemon>> AssemblerDaemon::Create(const Options& options) {
   HC_RETURN_IF_ERROR(options.assembler.Validate());
+  HC_RETURN_IF_ERROR(options.dispatch.Validate());
   if (options.push_queue == 0) return InvalidArgumentError("assembler: push_queue must be at least 1");
   transport::SocketOptions sub_options;
   HC_ASSIGN_OR_RETURN(auto sub, Open(zmq::socket_type::sub, options.capture_endpoint, transport::Attach::kConnect,
                                      sub_options, options.security, "assembler capture SUB"));
-  transport::SocketOptions push_options;
-  push_options.send_hwm = options.push_hwm;
-  push_options.immediate = true;  // no ViewSets parked on a worker that is not there
-  push_options.send_timeout = std::chrono::milliseconds(0);
-  HC_ASSIGN_OR_RETURN(auto push, Open(zmq::socket_type::push, options.push_endpoint, transport::Attach::kBind,
-                                      push_options, options.security, "assembler PUSH"));
-  std::unique_ptr<AssemblerDaemon> d(new AssemblerDaemon(options, std::move(sub.first), std::move(push.first)));
+  transport::SocketOptions router_options;
+  router_options.send_hwm = options.push_hwm;
+  router_options.send_timeout = std::chrono::milliseconds(0);
+  HC_ASSIGN_OR_RETURN(auto router, Open(zmq::socket_type::router, options.push_endpoint, transport::Attach::kBind,
+                                        router_options, options.security, "assembler ROUTER"));
+  try {
+    // A ViewSet for a worker ZeroMQ no longer has a route to fails the send
+    // (EHOSTUNREACH) instead of vanishing: the assembler then forgets that
+    // worker and gives the frame to another.
+    router.first.set(zmq::sockopt::router_mandatory, 1);
+  } catch (const zmq::error_t& e) {
+    return InternalError(std::string("assembler ROUTER: ") + e.what());
+  }
+  std::unique_ptr<AssemblerDaemon> d(new AssemblerDaemon(options, std::move(sub.first), std::move(router.first)));
   d->capture_address_ = std::move(sub.second);
-  d->push_address_ = std::move(push.second);
+  d->push_address_ = std::move(router.second);
   return d;
 }
 
-AssemblerDaemon::AssemblerDaemon(const Options& o, zmq::socket_t sub, zmq::socket_t push)
+AssemblerDaemon::AssemblerDaemon(const Options& o, zmq::socket_t sub, zmq::socket_t router)
     : options_(o),
       sub_(std::move(sub)),
-      push_(std::move(push), transport::LiveSenderOptions{o.push_queue}),
-      assembler_(o.assembler) {}
+      router_(std::move(router)),
+      assembler_(o.assembler),
+      dispatch_(o.dispatch) {}
 
 AssemblerSummary AssemblerDaemon::Snapshot() const {
   std::lock_guard<std::mutex> lock(mu_);
   return snapshot_;
 }
 
+void AssemblerDaemon::ReadReports(int64_t now_ns) {
+  for (int i = 0; i < 10000; ++i) {
+    std::vector<zmq::message_t> frames;
+    try {
+      zmq::message_t part;
+      if (!router_.recv(part, zmq::recv_flags::dontwait)) break;
+      bool more = part.more();
+      frames.push_back(std::move(part));
+      while (more) {
+        zmq::message_t next;
+        if (!router_.recv(next, zmq::recv_flags::dontwait)) break;
+        more = next.more();
+        frames.push_back(std::move(next));
+      }
+    } catch (const zmq::error_t& e) {
+      if (e.num() == ETERM) return;
+      Log("recon")->warn("assembler: receive from the workers: {}", e.what());
+      return;
+    }
+    // [routing id, topic, payload]
+    if (frames.size() != 3 || frames[1].to_string_view() != kWorkerReportTopic) {
+      ++bad_reports_;
+      Log("recon")->debug("assembler: unexpected {}-frame message from a worker", frames.size());
+      continue;
+    }
+    auto report = ParseWorkerReport(frames[2].to_string_view());
+    if (!report.ok()) {
+      ++bad_reports_;
+      Log("recon")->debug("assembler: {}", report.status().ToString());
+      continue;
+    }
+    dispatch_.OnReport(frames[0].to_string(), *report, now_ns);
+  }
+}
+
+void AssemblerDaemon::Enqueue(std::vector<v1::ViewSet>& sets) {
+  for (auto& set : sets) {
+    if (pending_.size() >= options_.push_queue) {
+      // Every worker busy for push_queue frames: the oldest goes (live stream).
+      pending_.pop_front();
+      ++push_dropped_;
+    }
+    pending_.push_back(std::move(set));
+  }
+  sets.clear();
+}
+
+void AssemblerDaemon::Dispatch(int64_t now_ns) {
+  while (!pending_.empty()) {
+    const std::optional<std::string> worker = dispatch_.Pick();
+    if (!worker) return;
+    v1::ViewSet& set = pending_.front();
+    // previous_frame_id as sent, not as assembled: a frame dropped in the
+    // queue above is as gone as one the assembler dropped. No previous from
+    // the assembler = a new trigger sequence: none here either.
+    if (set.has_previous_frame_id() && last_sent_ && *last_sent_ < set.frame_id()) {
+      set.set_previous_frame_id(*last_sent_);
+    } else {
+      set.clear_previous_frame_id();
+    }
+    auto payload = transport::SerializeToFrame(set);
+    if (!payload.ok()) {
+      ++send_errors_;
+      Log("recon")->warn("assembler: frame {} not serialized: {}", set.frame_id(), payload.status().ToString());
+      pending_.pop_front();
+      continue;
+    }
+    try {
+      zmq::message_t id(worker->data(), worker->size());
+      zmq::message_t topic(kViewSetTopic, std::strlen(kViewSetTopic));
+      if (!router_.send(id, zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
+        // Its pipe is full (HWM): the counts say it has room, so it is not
+        // reading; forget it until it reports again.
+        dispatch_.Remove(*worker);
+        continue;
+      }
+      (void)router_.send(topic, zmq::send_flags::sndmore);
+      (void)router_.send(*payload, zmq::send_flags::none);
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EHOSTUNREACH) {  // disconnected: try the next worker
+        Log("recon")->debug("assembler: worker gone, frame {} goes to another", set.frame_id());
+        dispatch_.Remove(*worker);
+        continue;
+      }
+      ++send_errors_;
+      Log("recon")->warn("assembler: frame {} not sent: {}", set.frame_id(), e.what());
+      pending_.pop_front();
+      continue;
+    }
+    dispatch_.OnSent(*worker, now_ns);
+    ++sent_;
+    last_sent_ = set.frame_id();
+    pending_.pop_front();
+  }
+}
+
 Status AssemblerDaemon::Run(const std::atomic<bool>& stop) {
   auto log = Log("recon");
-  log->info("assembler: views on {}, ViewSets on {}, {} cameras, min {}, deadline {} ms", capture_address_,
-            push_address_, options_.assembler.expected_camera_ids.size(), options_.assembler.RequiredViews(),
-            options_.assembler.deadline_ns * 1e-6);
+  log->info("assembler: views on {}, ViewSets on {} (least-loaded workers), {} cameras, min {}, deadline {} ms",
+            capture_address_, push_address_, options_.assembler.expected_camera_ids.size(),
+            options_.assembler.RequiredViews(), options_.assembler.deadline_ns * 1e-6);
   Ticker ticker(options_.loop.summary_interval_s);
   std::vector<v1::ViewSet> ready;
-  uint64_t send_errors = 0;
   while (!stop.load()) {
     const int64_t now = MonotonicNanos();
     int64_t wait_ns = int64_t{options_.loop.poll_ms} * 1'000'000;
     if (auto d = assembler_.NextDeadline()) wait_ns = std::clamp<int64_t>(*d - now, 0, wait_ns);
     zmq::pollitem_t items[] = {{static_cast<void*>(sub_), 0, ZMQ_POLLIN, 0},
-                               {static_cast<void*>(push_.socket()), 0, ZMQ_POLLOUT, 0}};
-    const int n_items = push_.pending() > 0 ? 2 : 1;
+                               {static_cast<void*>(router_), 0, ZMQ_POLLIN, 0}};
     try {
-      zmq::poll(items, n_items, std::chrono::milliseconds((wait_ns + 999'999) / 1'000'000));
+      // Wakes for a view, a worker's report, or the next assembly deadline;
+      // nothing on the hot path waits for the poll interval.
+      zmq::poll(items, 2, std::chrono::milliseconds((wait_ns + 999'999) / 1'000'000));
     } catch (const zmq::error_t& e) {
       if (e.num() == ETERM) break;
       if (e.num() != EINTR) return InternalError(std::string("assembler poll: ") + e.what());
     }
-    // Drain what is queued, then expire deadlines.
+    // Reports first: a worker that just finished is free for this frame.
+    ReadReports(MonotonicNanos());
     for (int i = 0; i < 10000; ++i) {
       auto r = transport::TryReceive(sub_);
       if (!r.ok()) {
@@ -217,35 +330,40 @@ Status AssemblerDaemon::Run(const std::atomic<bool>& stop) {
       }
       if (!r->has_value()) break;
       (void)assembler_.AddMessage((*r)->topic, (*r)->bytes(), MonotonicNanos(), &ready);
-    }
-    assembler_.Poll(MonotonicNanos(), &ready);
-    for (const auto& set : ready) {
-      if (Status s = push_.Send(kViewSetTopic, set); !s.ok()) {
-        ++send_errors;
-        log->warn("assembler: frame {} not sent: {}", set.frame_id(), s.ToString());
+      // Hand a frame over the moment it is ready, not after the backlog.
+      if (!ready.empty()) {
+        Enqueue(ready);
+        Dispatch(MonotonicNanos());
       }
     }
-    ready.clear();
-    if (push_.pending() > 0) (void)push_.Flush();
-    push_dropped_ = push_.dropped();
+    assembler_.Poll(MonotonicNanos(), &ready);
+    Enqueue(ready);
+    const int64_t after = MonotonicNanos();
+    dispatch_.Expire(after);
+    Dispatch(after);
+    workers_ = dispatch_.workers();
     {
       std::lock_guard<std::mutex> lock(mu_);
       snapshot_ = assembler_.summary();
     }
     if (ticker.Due()) {
-      log->info("assembler: {}; ViewSets sent {}, dropped at the push queue {}, send errors {}",
-                assembler_.summary().ToString(), push_.sent(), push_.dropped(), send_errors);
+      log->info("assembler: {}; ViewSets sent {}, waiting {}, dropped waiting for a worker {}, send errors {}, "
+                "workers {} (free slots {}), bad worker reports {}",
+                assembler_.summary().ToString(), sent_.load(), pending_.size(), push_dropped_.load(), send_errors_,
+                dispatch_.workers(), dispatch_.FreeSlots(), bad_reports_);
     }
   }
   std::vector<v1::ViewSet> rest;
   assembler_.Flush(MonotonicNanos(), &rest);  // frames still open are partial or dropped
-  for (const auto& set : rest) (void)push_.Send(kViewSetTopic, set);
+  Enqueue(rest);
+  ReadReports(MonotonicNanos());
+  Dispatch(MonotonicNanos());
   {
     std::lock_guard<std::mutex> lock(mu_);
     snapshot_ = assembler_.summary();
   }
-  log->info("assembler: stopped; {}; ViewSets sent {}, dropped at the push queue {}", assembler_.summary().ToString(),
-            push_.sent(), push_.dropped());
+  log->info("assembler: stopped; {}; ViewSets sent {}, dropped waiting for a worker {}, left unsent {}",
+            assembler_.summary().ToString(), sent_.load(), push_dropped_.load(), pending_.size());
   return Status::Ok();
 }
 
@@ -253,23 +371,28 @@ Status AssemblerDaemon::Run(const std::atomic<bool>& stop) {
 
 Result<std::unique_ptr<WorkerDaemon>> WorkerDaemon::Create(const Options& options) {
   HC_ASSIGN_OR_RETURN(Worker worker, Worker::Create(options.cameras, options.worker));
-  if (options.queue == 0) return InvalidArgumentError("worker: queue must be at least 1");
-  transport::SocketOptions pull_options;
-  pull_options.recv_hwm = options.pull_hwm;
-  HC_ASSIGN_OR_RETURN(auto pull, Open(zmq::socket_type::pull, options.pull_endpoint, transport::Attach::kConnect,
-                                      pull_options, options.security, options.name + " PULL"));
+  if (options.queue == 0 || options.queue > 1024) return InvalidArgumentError("worker: queue must be in 1..1024");
+  transport::SocketOptions dealer_options;
+  // Reports are refreshed every poll interval: none is parked on a
+  // connection that is not up yet (the next one goes out when it is).
+  dealer_options.immediate = true;
+  dealer_options.send_hwm = 4;
+  dealer_options.recv_hwm = static_cast<int>(options.queue) + 1;
+  dealer_options.send_timeout = std::chrono::milliseconds(0);
+  HC_ASSIGN_OR_RETURN(auto dealer, Open(zmq::socket_type::dealer, options.pull_endpoint, transport::Attach::kConnect,
+                                        dealer_options, options.security, options.name + " DEALER"));
   transport::SocketOptions push_options;
   push_options.send_timeout = std::chrono::milliseconds(0);
   HC_ASSIGN_OR_RETURN(auto push, Open(zmq::socket_type::push, options.push_endpoint, transport::Attach::kConnect,
                                       push_options, options.security, options.name + " PUSH"));
   return std::unique_ptr<WorkerDaemon>(
-      new WorkerDaemon(options, std::move(worker), std::move(pull.first), std::move(push.first)));
+      new WorkerDaemon(options, std::move(worker), std::move(dealer.first), std::move(push.first)));
 }
 
-WorkerDaemon::WorkerDaemon(const Options& o, Worker worker, zmq::socket_t pull, zmq::socket_t push)
+WorkerDaemon::WorkerDaemon(const Options& o, Worker worker, zmq::socket_t dealer, zmq::socket_t push)
     : options_(o),
       worker_(std::move(worker)),
-      pull_(std::move(pull), transport::LiveReceiverOptions{o.queue, 100000}),
+      dealer_(std::move(dealer)),
       push_(std::move(push), transport::LiveSenderOptions{16}) {}
 
 WorkerSummary WorkerDaemon::Snapshot() const {
@@ -277,15 +400,26 @@ WorkerSummary WorkerDaemon::Snapshot() const {
   return snapshot_;
 }
 
+void WorkerDaemon::Report() {
+  // Never blocks: a report that cannot go out now is superseded by the next.
+  (void)transport::SendBytes(dealer_, kWorkerReportTopic,
+                             FormatWorkerReport({finished_, static_cast<uint32_t>(options_.queue)}));
+}
+
 Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
   auto log = Log("recon");
-  log->info("{}: ViewSets from {}, MeshFrames to {}, {} cameras calibrated", options_.name, options_.pull_endpoint,
-            options_.push_endpoint, options_.cameras.size());
+  log->info("{}: ViewSets from {} (capacity {}), MeshFrames to {}, {} cameras calibrated", options_.name,
+            options_.pull_endpoint, options_.queue, options_.push_endpoint, options_.cameras.size());
   Ticker ticker(options_.loop.summary_interval_s);
+  Report();
   while (!stop.load()) {
-    auto r = pull_.Receive(std::chrono::milliseconds(push_.pending() > 0 ? 5 : options_.loop.poll_ms));
+    auto r = transport::Receive(dealer_, std::chrono::milliseconds(push_.pending() > 0 ? 5 : options_.loop.poll_ms));
     if (r.ok()) {
       auto mesh = worker_.ProcessMessage(r->bytes());
+      ++finished_;
+      // Ask for the next frame before sending this one: the assembler can
+      // route it while the mesh is on its way to the sequencer.
+      Report();
       if (mesh.ok()) {
         if (Status s = push_.Send(kMeshTopic, *mesh); !s.ok()) {
           log->warn("{}: frame {} not sent: {}", options_.name, mesh->frame_id(), s.ToString());
@@ -295,23 +429,28 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
       } else {
         log->warn("{}: {}", options_.name, mesh.status().ToString());
       }
-    } else if (r.status().code() != StatusCode::kDeadlineExceeded) {
+    } else if (r.status().code() == StatusCode::kDeadlineExceeded) {
+      Report();  // idle heartbeat: the assembler (maybe restarted) knows this worker is free
+    } else if (r.status().code() == StatusCode::kDataLoss) {
+      ++finished_;  // a malformed message took nothing to build
+      log->warn("{}: {}", options_.name, r.status().ToString());
+      Report();
+    } else {
       if (r.status().code() == StatusCode::kUnavailable) break;  // context closing
       return r.status().WithContext(options_.name + " receive");
     }
     if (push_.pending() > 0) (void)push_.Flush();
-    dropped_ = pull_.dropped();
     {
       std::lock_guard<std::mutex> lock(mu_);
       snapshot_ = worker_.summary();
     }
     if (ticker.Due()) {
-      log->info("{}: {}; superseded in the queue {}, sent {}, dropped at the push queue {}", options_.name,
-                worker_.summary().ToString(), pull_.dropped(), push_.sent(), push_.dropped());
+      log->info("{}: {}; sent {}, dropped at the push queue {}", options_.name, worker_.summary().ToString(),
+                push_.sent(), push_.dropped());
     }
   }
   (void)push_.FlushUntil(Deadline(std::chrono::milliseconds(200)));
-  log->info("{}: stopped; {}; superseded {}", options_.name, worker_.summary().ToString(), pull_.dropped());
+  log->info("{}: stopped; {}", options_.name, worker_.summary().ToString());
   return Status::Ok();
 }
 
@@ -432,6 +571,7 @@ Status RunRecon(const StudioConfig& config, const ReconOptions& options, ReconRo
     a.capture_endpoint = config.endpoints.capture_pub;
     a.push_endpoint = config.endpoints.assembler_push;
     a.push_hwm = options.push_hwm;
+    a.push_queue = options.push_queue;
     a.security = config.security;
     a.loop = loop;
     HC_ASSIGN_OR_RETURN(assembler, AssemblerDaemon::Create(a));

@@ -1,8 +1,8 @@
 // The live recon roles on their sockets (DESIGN.md §2): the socket edge of
 // recon/assembler.h, recon/worker.h and recon/sequencer.h.
 //
-//   capture PUB (binds capture_pub) ──SUB (connects)── assembler ──PUSH (binds assembler_push)──┐
-//   ┌───────────── workers: PULL (connect assembler_push) → EPVH → PUSH (connect sequencer_pull)
+//   capture PUB (binds capture_pub) ──SUB (connects)── assembler ──ROUTER (binds assembler_push)──┐
+//   ┌───────────── workers: DEALER (connect assembler_push) → EPVH → PUSH (connect sequencer_pull)
 //   └──PULL (binds sequencer_pull)── sequencer ──XPUB (binds mesh_pub, topic "mesh")──▶ tracking, server
 //
 // Who binds: the capture daemon binds capture_pub (capture/capture_daemon.cc)
@@ -13,13 +13,17 @@
 // core/transport.h to override this (e.g. "@tcp://*:7100" to let several
 // capture hosts connect their PUBs to one assembler).
 //
-// Live-stream queues are bounded and drop the oldest (core/transport.h): the
-// assembler's PUSH uses ZMQ_IMMEDIATE and a small high-water mark, so
-// ViewSets go to idle workers and a frame no worker can take in time is lost
-// (counted) instead of delaying every later one; workers keep the newest
-// `worker_queue` ViewSets. The sequencer publishes with a plain PUB fan-out
-// (an XPUB, so it can count subscriptions): ZeroMQ drops per slow subscriber
-// and subscribers use LiveReceiver for drop-oldest.
+// Live-stream queues are bounded and drop the oldest (core/transport.h).
+// Assembler → workers is least-loaded, not round-robin (recon/
+// assembler_dispatch.h): the assembler binds a ROUTER, each worker connects a
+// DEALER and reports "<finished> <capacity>" after every frame and, while
+// idle, every poll interval; a ViewSet goes to the worker with the fewest
+// ViewSets in flight that has a free slot, and waits in the assembler
+// (`push_queue`, drop-oldest, counted) while every worker is busy. So no
+// ViewSet sits behind a busy worker while another is idle, and none waits in
+// a hidden TCP backlog. The sequencer publishes with a plain PUB fan-out (an
+// XPUB, so it can count subscriptions): ZeroMQ drops per slow subscriber and
+// subscribers use LiveReceiver for drop-oldest.
 //
 // With CURVE keys in the studio config (security:), binding sockets are CURVE
 // servers and connecting sockets clients (DESIGN.md §2).
@@ -27,6 +31,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -38,6 +43,7 @@
 #include "core/status.h"
 #include "core/transport.h"
 #include "recon/assembler.h"
+#include "recon/assembler_dispatch.h"
 #include "recon/sequencer.h"
 #include "recon/worker.h"
 
@@ -54,9 +60,10 @@ namespace hullcast::recon {
 //     reorder_window: 8
 //     max_wait_ms: 250         # longest sequencer wait for a missing frame
 //     adaptive_wait: true      # wait ~2x the recent worker-pool time from assembly instead (sequencer.h)
-//     worker_queue: 2          # ViewSets a busy worker keeps (newest)
+//     worker_queue: 1          # ViewSets a worker holds at most (the one it builds + waiting ones)
 //     max_age_ms: 1000         # older ViewSets are dropped unbuilt (stale); default 25 frame periods, 0 = never
-//     push_hwm: 2              # assembler → worker pipe high-water mark
+//     push_hwm: 2              # assembler → worker pipe high-water mark (per worker)
+//     push_queue: 4            # ViewSets waiting in the assembler while every worker is busy
 //     calibration: ""          # studio calibration file; default: the top-level `calibration`
 //     summary_interval_s: 10   # period of the summary log lines (0 = none)
 //     epvh_parallel: true      # oneTBB inside a frame
@@ -66,8 +73,12 @@ struct ReconOptions {
   AssemblerOptions assembler;
   SequencerOptions sequencer;
   WorkerOptions worker;
-  size_t worker_queue = 2;
+  // One: a worker asks for the next ViewSet when it has finished the last,
+  // so the assembler can give it to whichever worker frees up first (more
+  // only pays across hosts, to hide the round trip).
+  size_t worker_queue = 1;
   int push_hwm = 2;
+  size_t push_queue = 4;
   std::string calibration;
   double summary_interval_s = 10;
 
@@ -95,10 +106,11 @@ class AssemblerDaemon {
  public:
   struct Options {
     AssemblerOptions assembler;
+    DispatchOptions dispatch;
     std::string capture_endpoint;  // default: connect (the capture daemon binds)
-    std::string push_endpoint;     // default: bind
+    std::string push_endpoint;     // default: bind (ROUTER; workers connect DEALERs)
     int push_hwm = 2;
-    size_t push_queue = 4;         // ViewSets waiting while no worker accepts (drop-oldest)
+    size_t push_queue = 4;         // ViewSets waiting while every worker is busy (drop-oldest)
     SecurityConfig security;
     LoopOptions loop;
   };
@@ -109,18 +121,30 @@ class AssemblerDaemon {
   // Runs the loop (the thread that calls it owns the sockets from then on).
   Status Run(const std::atomic<bool>& stop);
   AssemblerSummary Snapshot() const;
-  uint64_t push_dropped() const { return push_dropped_.load(); }
+  uint64_t push_dropped() const { return push_dropped_.load(); }  // dropped waiting for a worker
+  uint64_t sent() const { return sent_.load(); }                  // ViewSets handed to workers
+  size_t workers() const { return workers_.load(); }              // workers known now
 
  private:
-  AssemblerDaemon(const Options& o, zmq::socket_t sub, zmq::socket_t push);
+  void Enqueue(std::vector<v1::ViewSet>& sets);
+  AssemblerDaemon(const Options& o, zmq::socket_t sub, zmq::socket_t router);
+  void ReadReports(int64_t now_ns);
+  void Dispatch(int64_t now_ns);
   Options options_;
-  zmq::socket_t sub_;
-  transport::LiveSender push_;
+  zmq::socket_t sub_, router_;
   Assembler assembler_;
+  WorkerDispatch dispatch_;
+  std::deque<v1::ViewSet> pending_;
+  // The last ViewSet handed to a worker: the next one names it as its
+  // previous_frame_id, so frames dropped here while every worker was busy
+  // are not waited for by the sequencer either.
+  std::optional<uint64_t> last_sent_;
   std::string capture_address_, push_address_;
   mutable std::mutex mu_;
   AssemblerSummary snapshot_;
-  std::atomic<uint64_t> push_dropped_{0};
+  std::atomic<uint64_t> push_dropped_{0}, sent_{0};
+  std::atomic<size_t> workers_{0};
+  uint64_t send_errors_ = 0, bad_reports_ = 0;
 };
 
 class WorkerDaemon {
@@ -128,10 +152,9 @@ class WorkerDaemon {
   struct Options {
     WorkerOptions worker;
     std::vector<CameraCalibration> cameras;
-    std::string pull_endpoint;  // default: connect
+    std::string pull_endpoint;  // the assembler's ROUTER; default: connect
     std::string push_endpoint;  // default: connect
-    size_t queue = 2;           // newest ViewSets kept while busy
-    int pull_hwm = 2;
+    size_t queue = 1;           // ViewSets held at most (reported as the capacity)
     SecurityConfig security;
     LoopOptions loop;
     std::string name = "worker";  // in log lines
@@ -139,17 +162,17 @@ class WorkerDaemon {
   static Result<std::unique_ptr<WorkerDaemon>> Create(const Options& options);
   Status Run(const std::atomic<bool>& stop);
   WorkerSummary Snapshot() const;
-  uint64_t dropped() const { return dropped_.load(); }  // ViewSets superseded in the queue
 
  private:
-  WorkerDaemon(const Options& o, Worker worker, zmq::socket_t pull, zmq::socket_t push);
+  WorkerDaemon(const Options& o, Worker worker, zmq::socket_t dealer, zmq::socket_t push);
+  void Report();
   Options options_;
   Worker worker_;
-  transport::LiveReceiver pull_;
+  zmq::socket_t dealer_;
   transport::LiveSender push_;
+  uint64_t finished_ = 0;  // ViewSets taken off the socket (built, stale or bad)
   mutable std::mutex mu_;
   WorkerSummary snapshot_;
-  std::atomic<uint64_t> dropped_{0};
 };
 
 class SequencerDaemon {

@@ -23,7 +23,7 @@ Status SequencerOptions::Validate() const {
 std::string SequencerSummary::ToString() const {
   std::ostringstream s;
   s << "received " << received << ", published " << published << " (partial " << partial << ", not closed "
-    << not_closed << "), late " << late << ", duplicates " << duplicates << ", gaps " << gaps << ", bad " << bad
+    << not_closed << "), late " << late << ", duplicates " << duplicates << ", gaps " << gaps << " (known " << known_gaps << "), bad " << bad
     << ", held " << held << ", restarts " << restarts << ", hold ms mean " << hold_ms_mean << " max " << hold_ms_max
     << ", wait ms " << wait_ms;
   return s.str();
@@ -95,16 +95,33 @@ void Sequencer::Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFra
     const int64_t age = wall_clock_() - assembled;
     if (age >= 0 && age <= options_.max_wait_ns) wait_from = now_ns - age;
   }
-  held_.emplace(id, Held{std::move(frame), now_ns, wait_from});
+  std::optional<uint64_t> previous;
+  // A previous id not below this one is not from the same sequence (a
+  // restarted assembler's old frame): ignored, the wait rule decides.
+  if (frame.has_previous_assembled_frame_id() && frame.previous_assembled_frame_id() < id) {
+    previous = frame.previous_assembled_frame_id();
+  }
+  held_.emplace(id, Held{std::move(frame), now_ns, wait_from, previous});
   Poll(now_ns, out);
 }
 
 void Sequencer::Release(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
   auto it = held_.begin();
   const uint64_t id = it->first;
-  if (last_ && id > *last_ + 1) summary_.gaps += id - *last_ - 1;
+  if (last_ && id > *last_ + 1) {
+    summary_.gaps += id - *last_ - 1;
+    const Held& head = it->second;
+    if (head.previous_assembled && *head.previous_assembled <= *last_) summary_.known_gaps += id - *last_ - 1;
+  }
   Held h = std::move(it->second);
   held_.erase(it);
+  // The gap notice for clients; the assembler's view is internal to recon.
+  h.frame.clear_previous_assembled_frame_id();
+  if (last_) {
+    h.frame.set_previous_frame_id(*last_);
+  } else {
+    h.frame.clear_previous_frame_id();
+  }
   last_ = id;
   const double ms = (now_ns - h.arrived_ns) * 1e-6;
   hold_ms_sum_ += ms;
@@ -120,13 +137,21 @@ void Sequencer::Release(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
 void Sequencer::Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
   while (!held_.empty()) {
     const auto& [id, head] = *held_.begin();
-    const bool successor = last_ && id == *last_ + 1;
+    const bool successor = NothingMissingBefore(id, head);
     const bool window_full = held_.size() > options_.reorder_window;
     const bool waited = now_ns - head.wait_from_ns >= WaitNs();
     if (!successor && !window_full && !waited) break;
     Release(now_ns, out);
   }
   summary_.held = held_.size();
+}
+
+bool Sequencer::NothingMissingBefore(uint64_t id, const Held& head) const {
+  if (!last_) return false;  // an earlier frame may still come (start-up)
+  if (id == *last_ + 1) return true;
+  // Every id between the last published one and this frame was dropped by
+  // the assembler: nothing to wait for.
+  return head.previous_assembled && *head.previous_assembled <= *last_;
 }
 
 std::optional<int64_t> Sequencer::NextDeadline() const {

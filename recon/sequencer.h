@@ -5,7 +5,11 @@
 // increasing frame id.
 //
 // Release rule for the held frame with the smallest id (the head):
-//  - at once when it is the successor of the last published frame;
+//  - at once when it is the successor of the last published frame, or when
+//    the assembler says no frame in between was emitted (the frame's
+//    previous_assembled_frame_id, ViewSet.previous_frame_id, is at or below
+//    the last published id: the ids between were dropped by the assembler
+//    for too few views and are not coming);
 //  - otherwise (a gap: the frame in between is still being built, or was
 //    dropped by the assembler or lost with a worker) when more than
 //    `reorder_window` frames are held, or when the head has waited long
@@ -25,6 +29,9 @@
 // would otherwise hold every later one, which is what the p99 of the live
 // stream was made of. `wait_slack_ns` covers an assembler that does not
 // emit in order (default 5 ms: one host, in order).
+// Gap notice: each published frame carries previous_frame_id, the id
+// published before it (unset for the first), so a client tells a frame the
+// room dropped (id − previous − 1 > 0) from one it lost itself.
 // A frame whose id is not above the last published one arrives too late: it
 // is dropped and counted (publishing it would break the order). Pure logic;
 // time is passed in, sockets live in recon_daemon.h.
@@ -70,6 +77,7 @@ struct SequencerSummary {
   uint64_t late = 0;         // arrived after a later frame was published: dropped
   uint64_t duplicates = 0;   // same frame id twice (held or just published): dropped
   uint64_t gaps = 0;         // frame ids skipped when the window was released past them
+  uint64_t known_gaps = 0;   // of which the assembler said it never emitted them (no wait)
   uint64_t restarts = 0;
   uint64_t bad = 0;          // payloads that did not parse or validate
   uint64_t partial = 0;      // published frames built from a partial ViewSet
@@ -108,7 +116,10 @@ class Sequencer {
     v1::MeshFrame frame;
     int64_t arrived_ns;
     int64_t wait_from_ns;  // the assembled time on the now_ns clock, or arrived_ns (see the top)
+    std::optional<uint64_t> previous_assembled;  // the assembler's previous frame (see the top)
   };
+  // Whether the head `id` may go now without waiting for a missing predecessor.
+  bool NothingMissingBefore(uint64_t id, const Held& head) const;
   void Release(int64_t now_ns, std::vector<v1::MeshFrame>* out);
 
   SequencerOptions options_;

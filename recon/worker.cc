@@ -151,6 +151,7 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
   v1::MeshFrame out;
   out.set_schema_version(proto::kSchemaVersion);
   out.set_frame_id(set.frame_id());
+  if (set.has_previous_frame_id()) out.set_previous_assembled_frame_id(set.previous_frame_id());
   bool draco = false;
   if (options_.encoding == v1::GEOMETRY_ENCODING_DRACO && hull.mesh.num_faces() > 0) {
     auto bytes = proto::EncodeDraco(hull.mesh, options_.draco);

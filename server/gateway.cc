@@ -210,7 +210,8 @@ struct Gateway::Impl {
 
   MetricsRegistry metrics;
   std::atomic<uint64_t> mesh_received{0}, track_received{0}, health_received{0}, calibration_received{0},
-      malformed{0}, published{0}, ws_clients{0}, ws_accepted{0}, ws_sent{0}, ws_dropped{0}, encode_errors{0};
+      malformed{0}, published{0}, ws_clients{0}, ws_accepted{0}, ws_sent{0}, ws_dropped{0}, encode_errors{0},
+      mesh_gaps{0}, mesh_gap_frames{0};
   RateMeter mesh_rate, track_rate, health_rate, ws_send_rate;
   Histogram* ws_queue_wait = nullptr;     // enqueue → write complete, s
   Histogram* encode_seconds[3] = {};      // per encoding
@@ -550,6 +551,9 @@ void Gateway::Impl::RegisterMetrics() {
   });
   m.AddCallbackGauge("hullcast_gateway_encode_errors_total", "Mesh frames that could not be encoded.", {},
                      [this] { return double(encode_errors.load()); });
+  m.AddCallbackGauge("hullcast_gateway_mesh_gap_frames_total",
+                     "Mesh frames dropped upstream (recon), from MeshFrame.previous_frame_id.", {},
+                     [this] { return double(mesh_gap_frames.load()); });
   ws_queue_wait = m.GetHistogram("hullcast_gateway_ws_send_seconds",
                                  "Time from fan-out to the end of the WebSocket write, per client message.", {},
                                  LatencyBucketsSeconds());
@@ -635,6 +639,23 @@ void Gateway::Impl::HandleMessage(const std::string& stream, transport::Received
     for (auto& tap : taps_copy) tap(topic, bytes);
     if (pub) {
       if (transport::SendBytes(*pub, "mesh", bytes).ok()) published.fetch_add(1);
+    }
+
+    // Gap notice: the room dropped the frames between the previous one and
+    // this; clients hear it before the frame (a client's own losses show as
+    // id gaps without a notice).
+    const auto& f = frame.value();
+    if (f.has_previous_frame_id() && f.frame_id() > f.previous_frame_id() + 1) {
+      const uint64_t missing = f.frame_id() - f.previous_frame_id() - 1;
+      mesh_gaps.fetch_add(1);
+      mesh_gap_frames.fetch_add(missing);
+      if (ws_clients.load() > 0) {
+        std::string notice = "{\"type\":\"gap\",\"frame_id\":" + std::to_string(f.frame_id()) +
+                             ",\"previous_frame_id\":" + std::to_string(f.previous_frame_id()) +
+                             ",\"missing\":" + std::to_string(missing) + "}";
+        Broadcast({std::make_shared<const std::string>(std::move(notice)), false, 0, MonotonicNanos()},
+                  WsEncoding::kRaw, true);
+      }
     }
 
     WsStamps stamps = StampsFromTimes(t);
@@ -871,6 +892,8 @@ GatewayCounters Gateway::counters() const {
   c.ws_sent = impl_->ws_sent;
   c.ws_dropped = impl_->ws_dropped;
   c.encode_errors = impl_->encode_errors;
+  c.mesh_gaps = impl_->mesh_gaps;
+  c.mesh_gap_frames = impl_->mesh_gap_frames;
   return c;
 }
 

@@ -17,7 +17,13 @@
 //   GET  /<file>                static files under web_root (no "..")
 //   GET  /vendor/three/...      web_root/node_modules/three/{build,examples/jsm}/...
 //                               (the viewer's import map points "three" here)
-//   GET  /ws[?encoding=raw|draco|json]   WebSocket upgrade; raw by default
+//   GET  /ws[?encoding=raw|draco|json]   WebSocket upgrade; raw by default.
+//                               Text messages beside the binary frames:
+//                               {"type":"hello"|"health"|"calibration",...} and
+//                               the gap notice {"type":"gap","frame_id":N,
+//                               "previous_frame_id":P,"missing":N-P-1}, sent
+//                               just before mesh frame N when the room dropped
+//                               the frames between (MeshFrame.previous_frame_id)
 //   GET  /metrics               Prometheus text (server/metrics.h)
 //   GET  /calibration.json      {"room":..,"cameras":[{"id","width","height",
 //                               "K":[9],"R":[9],"t":[3]}]} (R, t: cam_from_world)
@@ -120,6 +126,9 @@ struct GatewayCounters {
   uint64_t ws_sent = 0;            // messages written to WebSocket clients
   uint64_t ws_dropped = 0;         // discarded by full client queues
   uint64_t encode_errors = 0;
+  // Gap notices: mesh frames whose previous_frame_id says frames were dropped
+  // upstream right before them, and how many frames that was in total.
+  uint64_t mesh_gaps = 0, mesh_gap_frames = 0;
 };
 
 class Gateway {

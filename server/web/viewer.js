@@ -52,6 +52,10 @@ resize();
 // --- state --------------------------------------------------------------------
 const state = {
   frames: 0, partial: 0, bytes: 0, lastFrameId: -1, fitted: false,
+  // Frames the room dropped (the gateway's gap notices, from
+  // MeshFrame.previous_frame_id) and frames this page lost on the way
+  // (id gaps the room did not announce: a slow client's queue).
+  roomDrops: 0, missed: 0, announced: 0,
   arrivals: [],            // ms timestamps of recent frames (fps)
   latency: {},             // stage → recent ms values
   meshColors: null,        // the mesh's own colours (Uint8Array) or null
@@ -171,6 +175,13 @@ function onMesh(m, byteLength) {
   state.frames += 1;
   state.bytes = byteLength;
   if (m.partial) state.partial += 1;
+  if (state.lastFrameId >= 0 && m.frameId > state.lastFrameId + 1) {
+    // Ids skipped since the last frame, minus what the room announced.
+    const skipped = m.frameId - state.lastFrameId - 1;
+    state.missed += Math.max(0, skipped - state.announced);
+    $('missed').textContent = String(state.missed);
+  }
+  state.announced = 0;
   state.lastFrameId = m.frameId;
   state.arrivals.push(stamps.browser);
   recordLatency(stamps);
@@ -293,6 +304,11 @@ function connect() {
       if (msg.type === 'health') onHealth(msg.health);
       else if (msg.type === 'hello') onHealth(msg.health);
       else if (msg.type === 'calibration') loadCalibration();
+      else if (msg.type === 'gap') {
+        state.roomDrops += msg.missing;
+        state.announced += msg.missing;
+        $('room-drops').textContent = state.roomDrops;
+      }
       return;
     }
     let m;

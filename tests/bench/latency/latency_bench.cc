@@ -198,6 +198,7 @@ struct NativeRec {
   bool partial = false;
   bool empty = false;  // no faces: the empty stage (cameras mode's first frames), not measured
   size_t bytes = 0;
+  std::optional<uint64_t> previous;  // MeshFrame.previous_frame_id (gap notice)
 };
 struct WsRec {
   int64_t recv_wall = 0;
@@ -252,6 +253,7 @@ void ZmqLoop(const Args& a, Observed* obs, const std::atomic<bool>* stop) {
       n.partial = frame.value().stats().partial();
       n.empty = frame.value().faces_size() == 0 && frame.value().draco().empty();
       n.bytes = r.value()->bytes().size();
+      if (frame.value().has_previous_frame_id()) n.previous = frame.value().previous_frame_id();
       if (obs->first_native == 0) obs->first_native = frame.value().frame_id();
       if (obs->sample_frames.size() < 100 && obs->native.size() > static_cast<size_t>(a.warmup)) {
         obs->sample_frames.emplace_back(r.value()->bytes());
@@ -656,7 +658,7 @@ int main(int argc, char** argv) {
   Row trig_fill{"trigger -> exposure (fake camera fill) [view]"}, fill_recv{"exposure -> host receive (GVSP) [view]"},
       recv_pub{"receive -> view published (silhouette) [view]"}, trig_first{"trigger -> first view received"},
       trig_cap{"trigger -> capture (last view published)"}, cap_asm{"capture -> assembled"},
-      asm_rs{"assembled -> recon start"}, recon{"recon start -> end (worker)"},
+      asm_rs{"assembled -> recon start (free worker)"}, recon{"recon start -> end (worker)"},
       r_epvh{"  of which EPVH (prepare .. topology)"}, r_colour{"  of which colour (JPEG decode, visibility)"},
       r_encode{"  of which geometry out (raw arrays / Draco)"}, re_pub{"recon end -> published (sequencer)"},
       pub_gw{"published -> gateway received"}, gw{"gateway received -> sent (encode, fan-out)"},
@@ -719,11 +721,27 @@ int main(int argc, char** argv) {
       if (t.trigger_wall_ns() > 0) first_browser.ms.push_back(Ms(w->second.recv_wall, t.trigger_wall_ns()));
     }
   }
+  // Gap notices (MeshFrame.previous_frame_id): frames the room dropped, as
+  // opposed to frames this client lost.
+  uint64_t room_dropped = 0, notices = 0, unannounced = 0;
+  for (size_t i = static_cast<size_t>(a.warmup) + 1; i < ids.size(); ++i) {
+    const NativeRec& n = obs.native[ids[i]];
+    const uint64_t skipped = ids[i] - ids[i - 1] - 1;
+    if (n.previous && ids[i] > *n.previous + 1) {
+      ++notices;
+      room_dropped += ids[i] - *n.previous - 1;
+    }
+    const uint64_t announced = n.previous && *n.previous >= ids[i - 1] ? ids[i] - *n.previous - 1 : 0;
+    if (skipped > announced) unannounced += skipped - announced;
+  }
   const uint64_t span = last - first + 1;
   std::printf("\nframes %" PRIu64 "..%" PRIu64 " (%" PRIu64 " triggers): native client received %zu (%.1f %%), "
               "browser %zu (%.1f %%), partial %zu; %zu empty-stage frames not measured\n",
               first, last, span, measured, 100.0 * measured / span, ws_measured, 100.0 * ws_measured / span, partial,
               empty);
+  std::printf("gap notices (MeshFrame.previous_frame_id): %" PRIu64 " frames dropped by the room in %" PRIu64
+              " gaps; %" PRIu64 " frames lost between the gateway and the native client\n",
+              room_dropped, notices, unannounced);
   std::printf("per-stage latency (wall clock; trigger = frame id x 40 ms, capture frame_id_origin wall; %zu views "
               "without a trigger-log match):\n",
               views_unmatched);

@@ -163,7 +163,7 @@ TEST(ReconLive, EightViewsTwoWorkersInOrderWithPartialAndDroppedFrames) {
     w.cameras = scene.cameras;
     w.pull_endpoint = ">" + p.assembler->push_address();
     w.push_endpoint = ">" + p.sequencer->pull_address();
-    w.queue = 8;  // more than the frames the test keeps in flight: no live-drop here
+    w.queue = 8;  // capacity: more than the frames the test keeps in flight
     w.loop = loop;
     w.name = "worker" + std::to_string(i);
     auto worker = WorkerDaemon::Create(w);
@@ -301,12 +301,12 @@ TEST(ReconLive, EightViewsTwoWorkersInOrderWithPartialAndDroppedFrames) {
   for (const auto& w : p.workers) {
     built += w->Snapshot().built;
     errors += w->Snapshot().errors;
-    EXPECT_EQ(w->dropped(), 0u);
   }
   EXPECT_EQ(built, expected_deliveries);
   EXPECT_EQ(ss.not_closed, not_closed.size());
   EXPECT_EQ(errors, 0u);
-  // Both workers took part (PUSH spreads ViewSets over idle workers).
+  EXPECT_EQ(p.assembler->sent(), expected_deliveries);
+  // Both workers took part (the assembler gives each ViewSet to the least-loaded worker).
   for (const auto& w : p.workers) EXPECT_GT(w->Snapshot().built, 0u);
 }
 

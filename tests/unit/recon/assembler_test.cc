@@ -434,5 +434,33 @@ TEST(Assembler, DeadlineOfALaterFrameClosesTheEarlierFirst) {
   EXPECT_EQ(out[1].frame_id(), 21u);
 }
 
+// Each ViewSet names the one emitted before it: the ids in between were
+// dropped here, so the sequencer need not wait for them; a trigger-count
+// restart starts a new sequence.
+TEST(Assembler, ViewSetsNameThePreviousEmittedFrame) {
+  AssemblerOptions o = Options(2, 2);
+  o.restart_gap = 50;
+  Assembler a(o);
+  std::vector<v1::ViewSet> out;
+  auto both = [&](uint64_t f, int64_t t) {
+    ASSERT_TRUE(a.AddView(View("cam00", f), t, &out).ok());
+    ASSERT_TRUE(a.AddView(View("cam01", f), t, &out).ok());
+  };
+  both(100, 0);
+  ASSERT_TRUE(a.AddView(View("cam00", 101), 1 * kMs, &out).ok());  // 101: one view only
+  a.Poll(100 * kMs, &out);                                           // dropped at its deadline
+  both(102, 101 * kMs);
+  both(103, 102 * kMs);
+  both(1, 103 * kMs);  // restart
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_FALSE(out[0].has_previous_frame_id());
+  EXPECT_EQ(out[1].frame_id(), 102u);
+  EXPECT_EQ(out[1].previous_frame_id(), 100u);
+  EXPECT_EQ(out[2].previous_frame_id(), 102u);
+  EXPECT_EQ(out[3].frame_id(), 1u);
+  EXPECT_FALSE(out[3].has_previous_frame_id());
+  EXPECT_EQ(a.summary().dropped, 1u);
+}
+
 }  // namespace
 }  // namespace hullcast::recon

@@ -37,13 +37,16 @@ TEST(ReconOptions, DefaultsFromTheEmbeddedRoom) {
   EXPECT_TRUE(o->assembler.camera_streams_in_order);
   EXPECT_EQ(o->worker.max_age_ns, 1'000'000'000);
   EXPECT_EQ(o->sequencer.wait_slack_ns, 5'000'000);
+  // Workers ask for one ViewSet at a time (least-loaded dispatch).
+  EXPECT_EQ(o->worker_queue, 1u);
+  EXPECT_EQ(o->push_queue, 4u);
   EXPECT_TRUE(o->Validate().ok());
 }
 
 TEST(ReconOptions, SectionKeysAreRead) {
   auto o = ReconOptions::FromConfig(WithRecon(
       "recon:\n  workers: 3\n  min_cameras: 6\n  deadline_ms: 45.5\n  max_frames_in_flight: 5\n"
-      "  reorder_window: 4\n  max_wait_ms: 80\n  worker_queue: 3\n  push_hwm: 1\n  calibration: cal.yaml\n"
+      "  reorder_window: 4\n  max_wait_ms: 80\n  worker_queue: 3\n  push_hwm: 1\n  push_queue: 2\n  calibration: cal.yaml\n"
       "  summary_interval_s: 0\n  epvh_parallel: false\n  absent_after_frames: 4\n  max_age_ms: 0\n"));
   ASSERT_TRUE(o.ok()) << o.status().ToString();
   EXPECT_EQ(o->workers, 3);
@@ -54,6 +57,7 @@ TEST(ReconOptions, SectionKeysAreRead) {
   EXPECT_EQ(o->sequencer.max_wait_ns, 80'000'000);
   EXPECT_EQ(o->worker_queue, 3u);
   EXPECT_EQ(o->push_hwm, 1);
+  EXPECT_EQ(o->push_queue, 2u);
   EXPECT_EQ(o->calibration, "cal.yaml");
   EXPECT_EQ(o->summary_interval_s, 0.0);
   EXPECT_FALSE(o->worker.epvh.parallel);
@@ -61,6 +65,7 @@ TEST(ReconOptions, SectionKeysAreRead) {
   EXPECT_EQ(o->worker.max_age_ns, 0);
   EXPECT_FALSE(ReconOptions::FromConfig(WithRecon("recon:\n  max_age_ms: -1\n")).ok());
   EXPECT_FALSE(ReconOptions::FromConfig(WithRecon("recon:\n  absent_after_frames: -1\n")).ok());
+  EXPECT_FALSE(ReconOptions::FromConfig(WithRecon("recon:\n  push_queue: 0\n")).ok());
 }
 
 // The live worker's keys live in the same recon: section.

@@ -272,5 +272,56 @@ TEST(Sequencer, WaitRunsFromTheHeadsAssembledTime) {
   EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(116 * kMs));
 }
 
+// The assembler names the frame it emitted before each one: ids in between
+// were dropped there (too few views) and are not waited for; a frame whose
+// predecessor is still being built waits as before.
+TEST(Sequencer, FramesTheAssemblerNeverEmittedAreNotWaitedFor) {
+  Sequencer s(Options(8, 250));
+  std::vector<v1::MeshFrame> out;
+  auto after = [](uint64_t id, uint64_t previous) {
+    v1::MeshFrame m = Mesh(id);
+    m.set_previous_assembled_frame_id(previous);
+    return m;
+  };
+  s.Add(Mesh(1), 0, &out);
+  s.Poll(250 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(1u));
+  // 2 and 3 dropped by the assembler: 4 goes at once.
+  s.Add(after(4, 1), 260 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 4u));
+  // 6 (after 5) before 5: waits for 5, which then releases both.
+  s.Add(after(6, 5), 270 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 4u));
+  s.Add(after(5, 4), 280 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 4u, 5u, 6u));
+  // 8 after 7 (7 lost in a worker): the normal wait.
+  s.Add(after(8, 7), 290 * kMs, &out);
+  EXPECT_EQ(out.size(), 4u);
+  s.Poll(290 * kMs + 250 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 4u, 5u, 6u, 8u));
+  EXPECT_EQ(s.summary().gaps, 3u);
+  EXPECT_EQ(s.summary().known_gaps, 2u);
+  // A "previous" at or above the frame's own id (another sequence) is ignored.
+  s.Add(after(10, 12), 600 * kMs, &out);
+  EXPECT_EQ(out.size(), 5u);
+}
+
+// Gap notice: every published frame names the one published before it.
+TEST(Sequencer, PublishedFramesNameTheirPredecessor) {
+  Sequencer s(Options(8, 100));
+  std::vector<v1::MeshFrame> out;
+  for (uint64_t id : {3u, 4u, 6u}) {
+    v1::MeshFrame m = Mesh(id);
+    m.set_previous_assembled_frame_id(id == 6 ? 4 : id - 1);
+    s.Add(std::move(m), 0, &out);
+  }
+  s.Poll(100 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(3u, 4u, 6u));
+  EXPECT_FALSE(out[0].has_previous_frame_id());
+  EXPECT_EQ(out[1].previous_frame_id(), 3u);
+  EXPECT_EQ(out[2].previous_frame_id(), 4u);
+  for (const auto& m : out) EXPECT_FALSE(m.has_previous_assembled_frame_id());
+}
+
 }  // namespace
 }  // namespace hullcast::recon

@@ -115,11 +115,15 @@ TEST_F(WorkerTest, CreateValidatesTheCalibration) {
 TEST_F(WorkerTest, FullSetGivesClosedManifoldMeshWithStatsAndTimes) {
   auto worker = Worker::Create(*calibration_, {});
   ASSERT_TRUE(worker.ok()) << worker.status().ToString();
-  const v1::ViewSet set = Set();
+  v1::ViewSet set = Set();
+  set.set_previous_frame_id(5);
   auto mesh = worker->ProcessMessage(set.SerializeAsString());
   ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
   EXPECT_TRUE(proto::Validate(*mesh).ok());
   EXPECT_EQ(mesh->frame_id(), 7u);
+  // The assembler's previous frame travels on to the sequencer (its gap rule).
+  EXPECT_EQ(mesh->previous_assembled_frame_id(), 5u);
+  EXPECT_FALSE(mesh->has_previous_frame_id());
   const auto& st = mesh->stats();
   EXPECT_TRUE(st.closed());
   EXPECT_TRUE(st.manifold());

@@ -163,6 +163,51 @@ TEST_F(GatewayTest, TrackFramesReachWebSocketClients) {
   }));
 }
 
+// Gap notice: a mesh frame whose previous_frame_id is not the id before it
+// tells the clients that the room dropped the frames in between.
+TEST(GatewayGaps, GapNoticeBeforeAFrameAfterUpstreamDrops) {
+  // Its own gateway on the mesh stream alone (the fixture subscribes twice
+  // to one PUB, which would count every frame twice).
+  auto pub = transport::Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*");
+  ASSERT_TRUE(pub.ok());
+  std::optional<zmq::socket_t> upstream_(std::move(pub).value());
+  GatewayOptions o;
+  o.mesh_endpoint = transport::LastEndpoint(*upstream_);
+  o.track_endpoint.clear();
+  o.health_endpoint.clear();
+  o.client_pub.clear();
+  o.http_port = 0;
+  o.io_threads = 1;
+  auto gw = Gateway::Start(o);
+  ASSERT_TRUE(gw.ok()) << gw.status().ToString();
+  std::unique_ptr<Gateway> gateway_ = std::move(gw).value();
+  testing::WsClientPool pool(1);
+  ASSERT_TRUE(pool.Add(gateway_->http_port(), "raw").ok());
+  ASSERT_TRUE(PollUntil(std::chrono::seconds(5), [&] { return gateway_->counters().ws_clients == 1; }));
+  const TriangleMesh mesh = testing::SyntheticBody(0, 8, 8);
+  // Slow joiner: consecutive frames until the client has one (no notice).
+  uint64_t id = 100;
+  ASSERT_TRUE(PollUntil(std::chrono::seconds(10), [&] {
+    proto::v1::MeshFrame f = testing::SyntheticMeshFrame(++id, WallNanos(), mesh);
+    f.set_previous_frame_id(id - 1);
+    EXPECT_TRUE(transport::Send(*upstream_, "mesh", f).ok());
+    return pool.MeshCount(0) > 0;
+  }));
+  EXPECT_EQ(gateway_->counters().mesh_gaps, 0u);
+  proto::v1::MeshFrame f = testing::SyntheticMeshFrame(id + 4, WallNanos(), mesh);
+  f.set_previous_frame_id(id);  // ids id+1 .. id+3 dropped upstream
+  ASSERT_TRUE(transport::Send(*upstream_, "mesh", f).ok());
+  ASSERT_TRUE(PollUntil(std::chrono::seconds(5), [&] {
+    return pool.Snapshot(0).last_text.find("\"type\":\"gap\"") != std::string::npos;
+  }));
+  EXPECT_EQ(pool.Snapshot(0).last_text, "{\"type\":\"gap\",\"frame_id\":" + std::to_string(id + 4) +
+                                            ",\"previous_frame_id\":" + std::to_string(id) + ",\"missing\":3}");
+  EXPECT_EQ(gateway_->counters().mesh_gaps, 1u);
+  EXPECT_EQ(gateway_->counters().mesh_gap_frames, 3u);
+  auto metrics = HttpRequest(gateway_->http_port(), "GET", "/metrics");
+  EXPECT_THAT(metrics.body, HasSubstr("hullcast_gateway_mesh_gap_frames_total 3\n"));
+}
+
 TEST(GatewayOptions, FromConfigAndValidation) {
   auto config = DefaultStudioConfig();
   auto o = GatewayOptions::FromConfig(config);
