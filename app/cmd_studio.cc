@@ -6,7 +6,7 @@
 // list of the daemons' pids and restarts (app/supervisor.h).
 //
 // Restarts: a recon worker is one process per worker so that losing one costs
-// only the frames it held (the assembler's PUSH deals to the others meanwhile).
+// only the frames it held (the assembler gives frames to the other workers meanwhile).
 // A restarted capture daemon reuses the background models its first run
 // learnt from the empty stage (capture.background_dir): relearning from the
 // live stage would take the performers into the background.

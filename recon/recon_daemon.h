@@ -6,7 +6,7 @@
 //   └──PULL (binds sequencer_pull)── sequencer ──XPUB (binds mesh_pub, topic "mesh")──▶ tracking, server
 //
 // Who binds: the capture daemon binds capture_pub (capture/capture_daemon.cc)
-// and the assembler's SUB connects to it; the assembler's PUSH and the
+// and the assembler's SUB connects to it; the assembler's ROUTER and the
 // sequencer's PULL and PUB are the fixed points of the pipeline, so they
 // bind, and any number of workers on any host connect to them. Every
 // endpoint accepts the "@" (bind) / ">" (connect) prefixes of
