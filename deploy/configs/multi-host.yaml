@@ -12,7 +12,7 @@
 # calibration. Binding sides: each capture host binds its own capture_pub and
 # health_pub (hosts[].endpoints); the assembler connects to the list of all
 # capture PUBs, the gateway to all health PUBs; recon-1 binds the assembler's
-# PUSH, the sequencer's PULL and the mesh PUB; the server binds track, client,
+# ROUTER (workers connect DEALERs, least-loaded dispatch), the sequencer's PULL and the mesh PUB; the server binds track, client,
 # control, the capture-control PUB (learn background) and HTTP. Cameras are triggered by one trigger box wired to every
 # camera's Line0, and frame ids come from wall time (PTP/NTP on every host),
 # so both capture hosts give a trigger the same id.
