@@ -5,6 +5,7 @@
 // never crash, ≥ 99.9 % of the non-empty outputs must be closed and manifold,
 // and its summary must report the others as such.
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -54,7 +55,7 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
   std::uniform_real_distribution<double> u(0, 1);
   constexpr int kCases = 1000;
   int nonempty = 0, good = 0, reported_right = 0, empty = 0;
-  size_t degenerate = 0, triangles = 0;
+  size_t degenerate = 0, triangles = 0, fallbacks = 0, complement = 0;
   for (int i = 0; i < kCases; ++i) {
     const int kind = i % 5;
     const int ncam = 3 + int(u(rng) * 8);
@@ -84,8 +85,19 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
         views.push_back({cams[c], contours->silhouette});
       }
     }
-    auto r = ComputeEpvh(views);
+    // Kind 2, a camera that sees nothing: a failed camera (skipped) in odd
+    // cases, a working one (it carves its frustum, emptying the hull of an
+    // object it should have seen) in even ones.
+    EpvhOptions opt;
+    opt.skip_empty_views = kind == 2 && (i / 5) % 2 == 1;
+    auto r = ComputeEpvh(views, opt);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
+    fallbacks += r->summary.bounded_fallback;
+    if (std::getenv("HULLCAST_STRESS_DEBUG") && r->summary.complement_views > 0) {  // one line per such case
+      std::printf("case %d kind %d: %s | %s\n", i, kind, r->summary.ToString().c_str(),
+                  r->summary.warnings.empty() ? "" : r->summary.warnings.back().c_str());
+    }
+    complement += r->summary.complement_views > 0;
     const EpvhSummary& s = r->summary;
     degenerate += s.degenerate_total();
     if (r->mesh.faces.empty()) {
@@ -105,11 +117,16 @@ TEST(EpvhStress, RandomShapesAndRigsNeverCrashAndAreClosedManifold) {
       EXPECT_GT(r->mesh.SignedVolume(), 0.0) << "case " << i;
     }
   }
-  std::printf("%d cases: %d non-empty, %d closed+manifold, %d empty, %zu degenerate events, %zu triangles\n", kCases,
-              nonempty, good, empty, degenerate, triangles);
+  std::printf("%d cases: %d non-empty, %d closed+manifold, %d empty, %zu degenerate events, %zu triangles; "
+              "%zu with complement cones, %zu of them recomputed with bounded cones\n",
+              kCases, nonempty, good, empty, degenerate, triangles, complement, fallbacks);
   EXPECT_EQ(reported_right, nonempty);
-  EXPECT_GT(nonempty, kCases * 3 / 4);
-  // Issue 4 asks for >= 99.9 %. Measured here: 835 of 835 non-empty hulls.
+  // (The 100 even kind-2 cases are empty by design: the blind camera carves.)
+  EXPECT_GT(nonempty, kCases * 3 / 4 - kCases / 10);
+  // Issue 4 asks for >= 99.9 %. Measured here: 740 of 740 non-empty hulls
+  // (279 cases with complement cones, 105 of them recomputed with bounded cones:
+  // zoomed kind-3 rigs whose views are all cut by the border leave the hull
+  // unbounded).
   // (Earlier failures: two holes bridged to one vertex in the face
   // triangulation, and kind-4 stars whose hole lies outside the outer ring,
   // an invalid silhouette that EPVH now ignores and counts as invalid_holes.)
