@@ -128,7 +128,9 @@ TEST_F(GatewayTest, MeshReachesWebSocketAndNativeClientsMalformedIsDropped) {
       EXPECT_TRUE(f.ok());
       native_got = true;
     }
-    return native_got && pool.MeshCount(0) > 0 && pool.MeshCount(1) > 0;
+    // The garbage after a frame is read after that frame reached the clients:
+    // wait for its count too, not only for the meshes.
+    return native_got && pool.MeshCount(0) > 0 && pool.MeshCount(1) > 0 && gateway_->counters().malformed > 0;
   }));
   const auto c = gateway_->counters();
   EXPECT_GT(c.malformed, 0u);
