@@ -109,6 +109,24 @@ bool HoleInsideOuter(const Ring& outer, const Ring& hole) {
   return true;
 }
 
+// Calls fn(ring, outer) for every ring of the silhouette with at least three
+// points (each polygon's outer ring, then its holes); a hole that is not inside
+// its outer ring is ignored and counted in `invalid_holes`.
+template <typename Fn>
+void ForEachUsableRing(const Silhouette& silhouette, size_t& invalid_holes, Fn&& fn) {
+  for (const PolygonWithHoles& poly : silhouette) {
+    for (size_t r = 0; r <= poly.holes.size(); ++r) {
+      const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
+      if (src.size() < 3) continue;
+      if (r > 0 && poly.outer.size() >= 3 && !HoleInsideOuter(poly.outer, src)) {
+        ++invalid_holes;
+        continue;
+      }
+      fn(src, r == 0);
+    }
+  }
+}
+
 // Why these rings (issue 4). A camera constrains only what it sees: a point X
 // is outside camera k's cone iff it lies in front of k (depth > 0) and projects
 // inside the image onto background (voxel carving's rule). With B_k the
@@ -154,60 +172,50 @@ ViewCone FrustumCone(const Camera& camera, const Silhouette& silhouette, uint32_
   };
   std::vector<Chain> chains;
   bool covers_image = false;  // a silhouette ring runs along the whole border
-  for (const PolygonWithHoles& poly : silhouette) {
-    for (size_t r = 0; r <= poly.holes.size(); ++r) {
-      const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
-      if (src.size() < 3) continue;
-      if (r > 0 && poly.outer.size() >= 3) {
-        if (!HoleInsideOuter(poly.outer, src)) {  // ignored and counted
-          ++cone.invalid_holes;
-          continue;
-        }
-      }
-      Ring ring = src;
-      if ((SignedArea(ring) > 0) != (r == 0)) Reverse(ring);
-      std::vector<bool> border(ring.size(), false);
-      if (r == 0 && has_image) border = BorderEdges(ring, W, H, opt.border_tolerance_px);
-      const size_t m = ring.size();
-      size_t nborder = 0;
-      for (size_t k = 0; k < m; ++k) {
-        if (!border[k]) continue;
-        ++nborder;
-        touched |= Sides(ring[k], W, H, opt.border_tolerance_px) | Sides(ring[(k + 1) % m], W, H, opt.border_tolerance_px);
-      }
-      cone.border_edges += nborder;
-      if (nborder == 0) {
-        rings.push_back(std::move(ring));
-        continue;
-      }
-      if (nborder == m) {
-        // Border edges only: the ring follows the border all round (the
-        // object fills the image), or cuts a corner (a sliver the camera
-        // does not resolve). Either way no background lies on its inside.
-        covers_image |= SignedArea(ring) > 0.5 * W * H;
-        continue;
-      }
-      // Runs of non-border edges; each starts and ends on the border.
-      size_t k0 = 0;
-      while (!border[(k0 + m - 1) % m] || border[k0]) k0 = (k0 + 1) % m;  // first edge of a run
-      for (size_t n = 0; n < m;) {
-        const size_t k = (k0 + n) % m;
-        if (border[k]) {
-          ++n;
-          continue;
-        }
-        Chain ch;
-        size_t e = k;
-        ch.points.push_back(ring[k]);
-        while (!border[e % m] && n < m) {
-          ch.points.push_back(ring[(e + 1) % m]);
-          ++e;
-          ++n;
-        }
-        chains.push_back(std::move(ch));
-      }
+  ForEachUsableRing(silhouette, cone.invalid_holes, [&](const Ring& src, bool outer) {
+    Ring ring = src;
+    if ((SignedArea(ring) > 0) != outer) Reverse(ring);
+    std::vector<bool> border(ring.size(), false);
+    if (outer && has_image) border = BorderEdges(ring, W, H, opt.border_tolerance_px);
+    const size_t m = ring.size();
+    size_t nborder = 0;
+    for (size_t k = 0; k < m; ++k) {
+      if (!border[k]) continue;
+      ++nborder;
+      touched |= Sides(ring[k], W, H, opt.border_tolerance_px) | Sides(ring[(k + 1) % m], W, H, opt.border_tolerance_px);
     }
-  }
+    cone.border_edges += nborder;
+    if (nborder == 0) {
+      rings.push_back(std::move(ring));
+      return;
+    }
+    if (nborder == m) {
+      // Border edges only: the ring follows the border all round (the
+      // object fills the image), or cuts a corner (a sliver the camera
+      // does not resolve). Either way no background lies on its inside.
+      covers_image |= SignedArea(ring) > 0.5 * W * H;
+      return;
+    }
+    // Runs of non-border edges; each starts and ends on the border.
+    size_t k0 = 0;
+    while (!border[(k0 + m - 1) % m] || border[k0]) k0 = (k0 + 1) % m;  // first edge of a run
+    for (size_t n = 0; n < m;) {
+      const size_t k = (k0 + n) % m;
+      if (border[k]) {
+        ++n;
+        continue;
+      }
+      Chain ch;
+      size_t e = k;
+      ch.points.push_back(ring[k]);
+      while (!border[e % m] && n < m) {
+        ch.points.push_back(ring[(e + 1) % m]);
+        ++e;
+        ++n;
+      }
+      chains.push_back(std::move(ch));
+    }
+  });
 
   // Complement cone: the view is empty or cut by its border. Otherwise the
   // plain silhouette cone (the rings collected above, all inside the image).
@@ -292,72 +300,62 @@ ViewCone PushedOutCone(const Camera& camera, const Silhouette& silhouette, uint3
   const double margin = opt.border_margin * std::max(camera.width, camera.height);
   const int W = camera.width, H = camera.height;
   uint32_t next_face = first_face;
-  for (const PolygonWithHoles& poly : silhouette) {
-    for (size_t r = 0; r <= poly.holes.size(); ++r) {
-      const Ring& src = r == 0 ? poly.outer : poly.holes[r - 1];
-      if (src.size() < 3) continue;
-      if (r > 0 && poly.outer.size() >= 3) {
-        if (!HoleInsideOuter(poly.outer, src)) {  // ignored and counted
-          ++cone.invalid_holes;
-          continue;
-        }
-      }
-      const bool want_positive = r == 0;
-      Ring ring = src;
-      std::vector<bool> border(ring.size(), false);
-      if (r == 0 && W > 0 && H > 0) border = BorderEdges(ring, W, H, opt.border_tolerance_px);
-      std::vector<Eigen::Vector2d> outward(ring.size(), Eigen::Vector2d::Zero());
-      for (size_t k = 0; k < ring.size(); ++k) {
-        const auto& p = ring[k];
-        const double t = opt.border_tolerance_px;
-        if (std::abs(p.x() + 0.5) <= t) outward[k].x() = -1;
-        if (std::abs(p.x() - (W - 0.5)) <= t) outward[k].x() = 1;
-        if (std::abs(p.y() + 0.5) <= t) outward[k].y() = -1;
-        if (std::abs(p.y() - (H - 0.5)) <= t) outward[k].y() = 1;
-      }
-      if (distorted) {
-        for (auto& p : ring) p = camera.UndistortPixel(p);
-      }
-      Jitter(ring, camera_index, next_face, opt.jitter_px);
-      // Push border runs outwards: b1, b1', ..., bk', bk (see recon/epvh.h).
-      Ring out;
-      const size_t m = ring.size();
-      size_t nborder = 0;
-      for (bool b : border) nborder += b;
-      cone.border_edges += nborder;
-      if (nborder == 0) {
-        out = ring;
-      } else if (nborder == m) {
-        for (size_t k = 0; k < m; ++k) out.push_back(ring[k] + margin * outward[k]);
-      } else {
-        for (size_t k = 0; k < m; ++k) {
-          const bool in_edge = border[(k + m - 1) % m];  // edge (k-1 → k) on the border
-          const bool out_edge = border[k];               // edge (k → k+1) on the border
-          if (!in_edge && !out_edge) {
-            out.push_back(ring[k]);
-          } else if (!in_edge && out_edge) {
-            out.push_back(ring[k]);
-            out.push_back(ring[k] + margin * outward[k]);
-          } else if (in_edge && out_edge) {
-            out.push_back(ring[k] + margin * outward[k]);
-          } else {
-            out.push_back(ring[k] + margin * outward[k]);
-            out.push_back(ring[k]);
-          }
-        }
-      }
-      // Drop repeated points; orientation as required by the ring's role.
-      Ring clean;
-      for (const auto& p : out) {
-        if (clean.empty() || (p - clean.back()).squaredNorm() > 0) clean.push_back(p);
-      }
-      while (clean.size() > 1 && clean.front() == clean.back()) clean.pop_back();
-      if (clean.size() < 3) continue;
-      if ((SignedArea(clean) > 0) != want_positive) Reverse(clean);
-      next_face += uint32_t(clean.size());
-      cone.rings.push_back(std::move(clean));
+  ForEachUsableRing(silhouette, cone.invalid_holes, [&](const Ring& src, bool outer) {
+    const bool want_positive = outer;
+    Ring ring = src;
+    std::vector<bool> border(ring.size(), false);
+    if (outer && W > 0 && H > 0) border = BorderEdges(ring, W, H, opt.border_tolerance_px);
+    std::vector<Eigen::Vector2d> outward(ring.size(), Eigen::Vector2d::Zero());
+    for (size_t k = 0; k < ring.size(); ++k) {
+      const auto& p = ring[k];
+      const double t = opt.border_tolerance_px;
+      if (std::abs(p.x() + 0.5) <= t) outward[k].x() = -1;
+      if (std::abs(p.x() - (W - 0.5)) <= t) outward[k].x() = 1;
+      if (std::abs(p.y() + 0.5) <= t) outward[k].y() = -1;
+      if (std::abs(p.y() - (H - 0.5)) <= t) outward[k].y() = 1;
     }
-  }
+    if (distorted) {
+      for (auto& p : ring) p = camera.UndistortPixel(p);
+    }
+    Jitter(ring, camera_index, next_face, opt.jitter_px);
+    // Push border runs outwards: b1, b1', ..., bk', bk (see recon/epvh.h).
+    Ring out;
+    const size_t m = ring.size();
+    size_t nborder = 0;
+    for (bool b : border) nborder += b;
+    cone.border_edges += nborder;
+    if (nborder == 0) {
+      out = ring;
+    } else if (nborder == m) {
+      for (size_t k = 0; k < m; ++k) out.push_back(ring[k] + margin * outward[k]);
+    } else {
+      for (size_t k = 0; k < m; ++k) {
+        const bool in_edge = border[(k + m - 1) % m];  // edge (k-1 → k) on the border
+        const bool out_edge = border[k];               // edge (k → k+1) on the border
+        if (!in_edge && !out_edge) {
+          out.push_back(ring[k]);
+        } else if (!in_edge && out_edge) {
+          out.push_back(ring[k]);
+          out.push_back(ring[k] + margin * outward[k]);
+        } else if (in_edge && out_edge) {
+          out.push_back(ring[k] + margin * outward[k]);
+        } else {
+          out.push_back(ring[k] + margin * outward[k]);
+          out.push_back(ring[k]);
+        }
+      }
+    }
+    // Drop repeated points; orientation as required by the ring's role.
+    Ring clean;
+    for (const auto& p : out) {
+      if (clean.empty() || (p - clean.back()).squaredNorm() > 0) clean.push_back(p);
+    }
+    while (clean.size() > 1 && clean.front() == clean.back()) clean.pop_back();
+    if (clean.size() < 3) return;
+    if ((SignedArea(clean) > 0) != want_positive) Reverse(clean);
+    next_face += uint32_t(clean.size());
+    cone.rings.push_back(std::move(clean));
+  });
   return cone;
 }
 
