@@ -96,30 +96,42 @@ std::vector<T> Subsample(const std::vector<T>& ids, size_t max_count) {
   return out;
 }
 
-// Connected pieces of the flagged vertices (flag[v] != 0) along mesh edges.
-std::vector<std::vector<uint32_t>> FlaggedRegions(const VertexGraph& graph, const std::vector<uint8_t>& flag) {
-  std::vector<std::vector<uint32_t>> regions;
-  std::vector<uint8_t> seen(flag.size(), 0);
-  std::vector<uint32_t> stack;
-  for (uint32_t v = 0; v < flag.size(); ++v) {
-    if (!flag[v] || seen[v]) continue;
-    regions.emplace_back();
+// Depth-first flood fill on the mesh graph: calls fn(piece) for every
+// connected piece of the vertices with in(v), where neighbours u, w belong to
+// one piece when join(u, w). `piece` starts with its seed, the piece's lowest
+// vertex.
+template <typename In, typename Join, typename Fn>
+void ForEachConnectedPiece(const VertexGraph& graph, size_t n, In&& in, Join&& join, Fn&& fn) {
+  std::vector<uint8_t> seen(n, 0);
+  std::vector<uint32_t> stack, piece;
+  for (uint32_t v = 0; v < n; ++v) {
+    if (!in(v) || seen[v]) continue;
+    piece.clear();
     seen[v] = 1;
     stack.assign(1, v);
     while (!stack.empty()) {
       const uint32_t u = stack.back();
       stack.pop_back();
-      regions.back().push_back(u);
+      piece.push_back(u);
       if (u + 1 >= graph.offsets.size()) continue;
       for (uint32_t e = graph.offsets[u]; e < graph.offsets[u + 1]; ++e) {
         const uint32_t w = graph.targets[e];
-        if (flag[w] && !seen[w]) {
+        if (in(w) && !seen[w] && join(u, w)) {
           seen[w] = 1;
           stack.push_back(w);
         }
       }
     }
+    fn(piece);
   }
+}
+
+// Connected pieces of the flagged vertices (flag[v] != 0) along mesh edges.
+std::vector<std::vector<uint32_t>> FlaggedRegions(const VertexGraph& graph, const std::vector<uint8_t>& flag) {
+  std::vector<std::vector<uint32_t>> regions;
+  ForEachConnectedPiece(
+      graph, flag.size(), [&](uint32_t v) { return flag[v] != 0; }, [](uint32_t, uint32_t) { return true; },
+      [&](const std::vector<uint32_t>& piece) { regions.push_back(piece); });
   return regions;
 }
 
@@ -623,35 +635,20 @@ void Tracker::RefreshOverlay(const FrameGeometry& frame, const SegmentationResul
   std::vector<uint8_t> left(n, 0);
   for (uint32_t v = 0; v < n; ++v) left[v] = !kept[v] && segmentation.primary[v] >= 0 ? 1 : 0;
   RetireAtRefresh(retire, s);
-  const VertexGraph& graph = frame.graph();
-  std::vector<uint8_t> seen(n, 0);
-  std::vector<uint32_t> stack, piece;
-  for (uint32_t v = 0; v < n; ++v) {
-    if (!left[v] || seen[v]) continue;
-    const int32_t c = segmentation.primary[v];
-    piece.clear();
-    seen[v] = 1;
-    stack.assign(1, v);
-    while (!stack.empty()) {
-      const uint32_t u = stack.back();
-      stack.pop_back();
-      piece.push_back(u);
-      for (uint32_t e = graph.offsets[u]; e < graph.offsets[u + 1]; ++e) {
-        const uint32_t w = graph.targets[e];
-        if (left[w] && !seen[w] && segmentation.primary[w] == c) {
-          seen[w] = 1;
-          stack.push_back(w);
+  ForEachConnectedPiece(
+      frame.graph(), n, [&](uint32_t v) { return left[v] != 0; },
+      [&](uint32_t u, uint32_t w) { return segmentation.primary[w] == segmentation.primary[u]; },
+      [&](std::vector<uint32_t>& piece) {
+        const int32_t c = segmentation.primary[piece.front()];
+        if (piece.size() < options_.region_min_vertices ||
+            static_cast<double>(piece.size()) <
+                options_.refresh_overlay_new * static_cast<double>(region_size[static_cast<size_t>(c)])) {
+          return;
         }
-      }
-    }
-    if (piece.size() < options_.region_min_vertices ||
-        static_cast<double>(piece.size()) < options_.refresh_overlay_new * static_cast<double>(region_size[static_cast<size_t>(c)])) {
-      continue;
-    }
-    std::sort(piece.begin(), piece.end());
-    AddSegment(frame, piece, segmentation.segments[static_cast<size_t>(c)].kind, frame_id, nullptr, 0);
-    ++s->new_segments;
-  }
+        std::sort(piece.begin(), piece.end());
+        AddSegment(frame, piece, segmentation.segments[static_cast<size_t>(c)].kind, frame_id, nullptr, 0);
+        ++s->new_segments;
+      });
 }
 
 TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
