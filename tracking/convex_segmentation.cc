@@ -329,21 +329,28 @@ class Segmenter {
     return true;
   }
 
+  // True when `nodes` (without repeats) share duplicate_overlap of
+  // themselves with one segment found before.
+  bool RepeatsSegment(const std::vector<uint32_t>& nodes) {
+    shared_.assign(segments_.size(), 0);
+    for (uint32_t x : nodes) {
+      for (uint32_t s : node_segments_[x]) ++shared_[s];
+    }
+    for (size_t s = 0; s < segments_.size(); ++s) {
+      if (static_cast<double>(shared_[s]) >= options_.duplicate_overlap * static_cast<double>(nodes.size())) return true;
+    }
+    return false;
+  }
+
   void Emit(std::vector<uint32_t> nodes, SegmentKind kind, int depth) {
     std::sort(nodes.begin(), nodes.end());
     nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
     if (nodes.empty()) return;
     // A repetition of an earlier segment (the recursion from a star's centre
     // re-finds the limbs its earlier viewpoints found) is dropped.
-    std::vector<uint32_t> shared(segments_.size(), 0);
-    for (uint32_t x : nodes) {
-      for (uint32_t s : node_segments_[x]) ++shared[s];
-    }
-    for (size_t s = 0; s < segments_.size(); ++s) {
-      if (static_cast<double>(shared[s]) >= options_.duplicate_overlap * static_cast<double>(nodes.size())) {
-        ++summary_.duplicates;
-        return;
-      }
+    if (RepeatsSegment(nodes)) {
+      ++summary_.duplicates;
+      return;
     }
     const uint32_t id = static_cast<uint32_t>(segments_.size());
     for (uint32_t x : nodes) node_segments_[x].push_back(id);
@@ -374,6 +381,14 @@ class Segmenter {
       ++summary_.tip_volumes;
       for (uint32_t x : sub.nodes) covered[x] = 1;
       if (sub.extent < options_.min_extent_epsilons * eps_) continue;
+      if (RepeatsSegment(sub.nodes)) {
+        // The tip sees a part found before (a limb that an earlier viewpoint
+        // or an earlier tip of this recursion took, and decomposed then):
+        // recursing into it again would only re-find its pieces. Bounds the
+        // recursion's work on noisy hulls, whose volumes have a dozen tips.
+        ++summary_.duplicates;
+        continue;
+      }
       if (sub.nodes.size() * 20 >= vv.nodes.size() * 19) {
         // The tip sees (almost) the whole parent: recursing would not shrink it.
         Emit(sub.nodes, SegmentKind::kTipVolume, depth + 1);
@@ -414,6 +429,7 @@ class Segmenter {
   SurfaceDistanceGrid distance_grid_;
   std::vector<NodeSegment> segments_;
   std::vector<std::vector<uint32_t>> node_segments_;
+  std::vector<uint32_t> shared_;  // scratch of RepeatsSegment
 };
 
 // Cleans the input into something the later steps can rely on: faces with

@@ -17,49 +17,57 @@ Status VisibleVolumeOptions::Validate() const {
 }
 
 VisibilityOracle::VisibilityOracle(const TriangleMesh& mesh, const RayScene& scene, double margin)
-    : mesh_(mesh), scene_(scene), margin_(margin), tested_(mesh.num_vertices(), 0), blocked_(mesh.num_vertices(), 0) {}
+    : mesh_(mesh), scene_(scene), margin_(margin) {
+  SetViewpoint(viewpoint_);
+}
 
 void VisibilityOracle::SetViewpoint(const Eigen::Vector3d& viewpoint) {
   viewpoint_ = viewpoint;
-  if (++generation_ == 0) {  // wrapped: reset the stamps
-    std::fill(tested_.begin(), tested_.end(), 0);
-    generation_ = 1;
+  // Linear search: a frame has a few hundred viewpoints at most and this runs
+  // once per visible volume, against thousands of ring tests per volume.
+  for (auto& [p, state] : cache_) {
+    if (p == viewpoint) {
+      state_ = &state;
+      ++reused_;
+      return;
+    }
   }
+  const size_t n = mesh_.num_vertices();
+  if ((cache_.size() + 1) * std::max<size_t>(n, 1) > kMaxCacheBytes) cache_.clear();
+  cache_.emplace_back(viewpoint, std::vector<uint8_t>(n, kUnknown));
+  state_ = &cache_.back().second;
 }
 
 bool VisibilityOracle::Blocked(uint32_t vertex) {
-  if (tested_[vertex] != generation_) {
-    tested_[vertex] = generation_;
-    blocked_[vertex] = scene_.Occluded(viewpoint_, mesh_.positions[vertex], margin_) ? 1 : 0;
+  uint8_t& s = (*state_)[vertex];
+  if (s == kUnknown) {
+    s = scene_.Occluded(viewpoint_, mesh_.positions[vertex], margin_) ? kHidden : kVisible;
     ++rays_;
   }
-  return blocked_[vertex] != 0;
+  return s == kHidden;
 }
 
 size_t VisibilityOracle::CountBlocked(const std::vector<uint32_t>& ring, size_t enough) {
+  std::vector<uint8_t>& state = *state_;
   pending_.clear();
   targets_.clear();
   size_t known = 0;
   for (uint32_t v : ring) {
-    if (tested_[v] != generation_) {
+    if (state[v] == kUnknown) {
       pending_.push_back(v);
       targets_.push_back(mesh_.positions[v]);
     } else {
-      known += blocked_[v];
+      known += state[v] == kHidden ? 1 : 0;
     }
   }
-  if (known > enough) return known;
-  if (!pending_.empty()) {
-    scene_.OccludedBatch(viewpoint_, targets_, margin_, result_);
-    for (size_t i = 0; i < pending_.size(); ++i) {
-      tested_[pending_[i]] = generation_;
-      blocked_[pending_[i]] = result_[i];
-    }
-    rays_ += pending_.size();
+  if (known > enough || pending_.empty()) return known;
+  scene_.OccludedBatch(viewpoint_, targets_, margin_, result_);
+  for (size_t i = 0; i < pending_.size(); ++i) {
+    state[pending_[i]] = result_[i] ? kHidden : kVisible;
+    known += result_[i] ? 1 : 0;
   }
-  size_t count = 0;
-  for (uint32_t v : ring) count += blocked_[v];
-  return count;
+  rays_ += pending_.size();
+  return known;
 }
 
 double ApproximateDiameter(const std::vector<Eigen::Vector3d>& positions, const std::vector<uint32_t>& vertices) {

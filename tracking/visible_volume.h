@@ -16,9 +16,14 @@
 
 namespace hullcast::tracking {
 
-// Visibility of surface vertices from one viewpoint, cached: the rings of
+// Visibility of surface vertices from a viewpoint, cached: the rings of
 // neighbouring nodes overlap heavily, so each vertex is tested once per
 // viewpoint, and the untested vertices of a ring go to Embree as one batch.
+// The cache of a viewpoint is kept when the next one is set: the recursion
+// of §2.4.3 grows volumes from the same tips again inside different parent
+// volumes (a limb's tip is a tip of the torso's volume and of every volume
+// around it), and whether a segment is blocked by the mesh does not depend on
+// the volume it is asked for, so those volumes cast no ray twice.
 class VisibilityOracle {
  public:
   // `margin`: hits closer than this to the target vertex do not count (the
@@ -33,19 +38,25 @@ class VisibilityOracle {
   size_t CountBlocked(const std::vector<uint32_t>& ring, size_t enough = SIZE_MAX);
   bool Blocked(uint32_t vertex);
   size_t rays() const { return rays_; }
+  size_t viewpoints_reused() const { return reused_; }
 
  private:
+  static constexpr uint8_t kUnknown = 0, kVisible = 1, kHidden = 2;
+  // Cached states of all viewpoints are dropped past this many bytes (a guard
+  // for meshes far finer than the simplification's target).
+  static constexpr size_t kMaxCacheBytes = size_t{32} << 20;
   const TriangleMesh& mesh_;
   const RayScene& scene_;
   double margin_;
   Eigen::Vector3d viewpoint_ = Eigen::Vector3d::Zero();
-  uint32_t generation_ = 0;
-  std::vector<uint32_t> tested_;  // generation in which the vertex was tested
-  std::vector<uint8_t> blocked_;
+  // Per viewpoint (exact coordinates: a viewpoint is a medial node): per
+  // vertex kUnknown / kVisible / kHidden.
+  std::vector<std::pair<Eigen::Vector3d, std::vector<uint8_t>>> cache_;
+  std::vector<uint8_t>* state_ = nullptr;
   std::vector<uint32_t> pending_;
   std::vector<Eigen::Vector3d> targets_;
   std::vector<uint8_t> result_;
-  size_t rays_ = 0;
+  size_t rays_ = 0, reused_ = 0;
 };
 
 struct VisibleVolumeOptions {
