@@ -1,6 +1,7 @@
 #include "tracking/frame_features.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -115,32 +116,34 @@ std::unique_ptr<FrameGeometry> FrameGeometry::Build(const TriangleMesh& mesh, co
   return g;
 }
 
+void FrameGeometry::PrepareDiameters() const {
+  if (!use_diameter_ || scene_ || scene_failed_) return;
+  auto built = RayScene::Build(positions_, faces_, /*fast_build=*/true);
+  if (built.ok()) {
+    scene_.emplace(std::move(*built));
+  } else {
+    scene_failed_ = true;
+  }
+}
+
 float FrameGeometry::Diameter(uint32_t v) const {
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   if (!use_diameter_ || v >= diameter_.size()) return kNaN;
-  float& d = diameter_[v];
-  if (!std::isnan(d)) return d < 0.0f ? kNaN : d;
-  if (!scene_ && !scene_failed_) {
-    auto built = RayScene::Build(positions_, faces_, /*fast_build=*/true);
-    if (built.ok()) {
-      scene_.emplace(std::move(*built));
-    } else {
-      scene_failed_ = true;
-    }
-  }
-  if (!scene_) {
-    d = -1.0f;
-    return kNaN;
-  }
-  ++rays_;
+  // Relaxed atomic access: concurrent callers (the tracker registers
+  // segments in parallel) compute the same value for a vertex.
+  std::atomic_ref<float> cached(diameter_[v]);
+  const float known = cached.load(std::memory_order_relaxed);
+  if (!std::isnan(known)) return known < 0.0f ? kNaN : known;
+  PrepareDiameters();
+  float d = -1.0f;
   // Start just inside the surface so the vertex's own faces are not hit.
   const Eigen::Vector3d n = normals_[v];
-  if (!(n.squaredNorm() > 0.5)) {  // isolated vertex: no normal to cast along
-    d = -1.0f;
-    return kNaN;
+  if (scene_ && n.squaredNorm() > 0.5) {  // an isolated vertex has no normal to cast along
+    rays_.fetch_add(1, std::memory_order_relaxed);
+    const double hit = scene_->FirstHit(positions_[v] - 1e-4 * n, -n, 1e-4, std::numeric_limits<double>::infinity());
+    if (std::isfinite(hit)) d = static_cast<float>(hit);
   }
-  const double hit = scene_->FirstHit(positions_[v] - 1e-4 * n, -n, 1e-4, std::numeric_limits<double>::infinity());
-  d = std::isfinite(hit) ? static_cast<float>(hit) : -1.0f;
+  cached.store(d, std::memory_order_relaxed);
   return d < 0.0f ? kNaN : d;
 }
 

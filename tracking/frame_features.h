@@ -18,6 +18,7 @@
 // biased alike.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -57,13 +58,17 @@ class FrameGeometry {
   size_t size() const { return positions_.size(); }
 
   // Shape diameter at vertex v (metres); NaN when unknown (ray missed, disabled).
-  // Lazily computed and cached; not thread-safe.
+  // Lazily computed and cached. Safe to call from several threads once
+  // PrepareDiameters() has run (two threads asking for one vertex may both
+  // cast its ray; they store the same value).
   float Diameter(uint32_t v) const;
+  // Builds the ray scene the diameters are cast against (if not yet built).
+  void PrepareDiameters() const;
   // Normalised geodesic eccentricity in [0, 1]; NaN when disabled.
   float Eccentricity(uint32_t v) const {
     return eccentricity_.empty() ? std::numeric_limits<float>::quiet_NaN() : eccentricity_[v];
   }
-  size_t diameter_rays() const { return rays_; }
+  size_t diameter_rays() const { return rays_.load(std::memory_order_relaxed); }
 
  private:
   FrameGeometry() = default;
@@ -76,7 +81,7 @@ class FrameGeometry {
   mutable std::optional<RayScene> scene_;
   mutable bool scene_failed_ = false;
   mutable std::vector<float> diameter_;  // NaN-initialised cache; -1 = ray missed
-  mutable size_t rays_ = 0;
+  mutable std::atomic<size_t> rays_{0};
 };
 
 }  // namespace hullcast::tracking

@@ -7,6 +7,8 @@
 #include <string>
 
 #include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace hullcast::tracking {
 namespace {
@@ -144,12 +146,18 @@ void RayScene::FirstHitBatch(const std::vector<Eigen::Vector3d>& origins,
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   }
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
   // Callers put the rays of one vertex (a cone around its inward normal) next
-  // to each other: coherent enough for Embree's packet traversal.
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcIntersect1M(impl_->scene, &context, rays.data(), static_cast<unsigned>(n), sizeof(RTCRayHit));
+  // to each other: coherent enough for Embree's packet traversal. Rays are
+  // independent: blocks of them are traced in parallel (oneTBB), each block
+  // writing only its own rays, so the result is the serial one.
+  RTCRayHit* data = rays.data();
+  RTCScene scene = impl_->scene;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect1M(scene, &context, data + r.begin(), static_cast<unsigned>(r.size()), sizeof(RTCRayHit));
+  });
   for (size_t i = 0; i < n; ++i) {
     if (rays[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) distances[i] = rays[i].ray.tfar;
   }

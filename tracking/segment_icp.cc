@@ -86,6 +86,10 @@ Result<IcpResult> AlignSegment(const std::vector<Eigen::Vector3d>& source,
   Eigen::Matrix3Xd src(3, source.size()), dst(3, source.size());
   const double max_d2 = options.max_pair_distance > 0.0 ? options.max_pair_distance * options.max_pair_distance
                                                         : std::numeric_limits<double>::infinity();
+  // Each point's closest target point of the previous iteration: the steps
+  // are small, so the distance to it bounds this iteration's search and the
+  // kd-tree prunes more cells (the same closest point is found).
+  std::vector<uint32_t> previous(source.size(), UINT32_MAX);
   for (int it = 0; it < options.max_iterations; ++it) {
     const Rigid3d& T = out.target_from_source;
     size_t n = 0, rejected = 0;
@@ -93,7 +97,10 @@ Result<IcpResult> AlignSegment(const std::vector<Eigen::Vector3d>& source,
     for (size_t i = 0; i < source.size(); ++i) {
       const Eigen::Vector3d p = T * source[i];
       double d2 = 0.0;
-      const uint32_t j = std::isfinite(max_d2) ? target_index.NearestWithin(p, max_d2, &d2) : target_index.Nearest(p, &d2);
+      double bound = max_d2;
+      if (previous[i] < target.size()) bound = std::min(bound, (p - target[previous[i]]).squaredNorm());
+      const uint32_t j = std::isfinite(bound) ? target_index.NearestWithin(p, bound, &d2) : target_index.Nearest(p, &d2);
+      previous[i] = j;
       if (j >= target.size() || d2 > max_d2) continue;
       if ((T.rotation * source_normals[i]).dot(target_normals[j]) < options.min_normal_cosine) continue;
       if (tgt && feature_mismatch(i, j)) {

@@ -322,7 +322,17 @@ void Tracker::ComputeCover(const FrameGeometry& frame, Cover* cover) const {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 512), [&](const tbb::blocked_range<size_t>& range) {
     for (size_t v = range.begin(); v < range.end(); ++v) {
       double d_sq = 0.0;
-      uint32_t k = core_index.NearestWithin(positions[v], reach_sq, &d_sq);
+      // Most vertices lie within ε of a core point: a search bounded by ε
+      // finds that point (the nearest within the reach too) while pruning
+      // far more of the tree; only the others search out to the reach.
+      uint32_t k = core_index.NearestWithin(positions[v], eps_sq, &d_sq);
+      if (k != UINT32_MAX) {
+        cover->nearest[v] = static_cast<int32_t>(core_owner[k]);
+        cover->distance[v] = static_cast<float>(std::sqrt(d_sq));
+        cover->primary[v] = static_cast<int32_t>(core_owner[k]);
+        continue;
+      }
+      k = core_index.NearestWithin(positions[v], reach_sq, &d_sq);
       if (k != UINT32_MAX) {
         cover->nearest[v] = static_cast<int32_t>(core_owner[k]);
         cover->distance[v] = static_cast<float>(std::sqrt(d_sq));
@@ -741,8 +751,17 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
     IcpOptions icp = options_.icp;
     if (icp.max_pair_distance == 0.0) icp.max_pair_distance = options_.max_pair_epsilons * epsilon_;
     const double eps_sq = epsilon_ * epsilon_;
-    for (auto& seg_ptr : segments_) {
-      LiveSegment& seg = *seg_ptr;
+    // Segments are registered independently (each reads the frame and writes
+    // only its own state; the frame's diameter cache is safe to share), so
+    // in parallel, with per-segment counts summed after: the serial result.
+    frame->PrepareDiameters();
+    struct Counts {
+      size_t feature_rejected = 0, failures = 0, pruned = 0;
+    };
+    std::vector<Counts> counts(segments_.size());
+    tbb::parallel_for(size_t{0}, segments_.size(), [&](size_t seg_index) {
+      LiveSegment& seg = *segments_[seg_index];
+      Counts& c = counts[seg_index];
       seg.born_this_frame = false;
       IcpFeatures features{&seg.icp_diameter, &seg.icp_eccentricity, frame.get()};
       // Constant-velocity prediction: the last frame-to-frame motion again;
@@ -764,11 +783,11 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
         seg.frame_from_seed = aligned->target_from_source;
         seg.icp_rms = aligned->rms;
         seg.icp_ok = true;
-        s.feature_rejected_pairs += aligned->feature_rejected;
+        c.feature_rejected = aligned->feature_rejected;
       } else {
         seg.icp_ok = false;
         seg.last_motion = Rigid3d();
-        ++s.icp_failures;
+        c.failures = 1;
       }
       // Lost points (eq. 3.2): farther than ε from every vertex of this frame.
       size_t n_lost = 0;
@@ -794,7 +813,7 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
         }
         if (prunable > 0 && seg.points.size() - prunable >= 2 * options_.icp.min_pairs) {
           seg.seed_index.reset();
-          s.pruned_points += seg.Filter(
+          c.pruned = seg.Filter(
               [&](size_t k) { return std::popcount(seg.lost_bits[k] & window_mask) < prune_count; });
           seg.Rebuild(options_.icp_points_per_segment);
         }
@@ -807,6 +826,11 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
         seg.history.emplace_back(frame_id, seg.frame_from_seed);
       }
       while (seg.history.size() > static_cast<size_t>(options_.window_frames)) seg.history.pop_front();
+    });
+    for (const Counts& c : counts) {
+      s.feature_rejected_pairs += c.feature_rejected;
+      s.icp_failures += c.failures;
+      s.pruned_points += c.pruned;
     }
   }
   s.ms_icp = Ms(icp_watch);
