@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <unordered_map>
 
 #include <time.h>
 
@@ -304,14 +305,24 @@ class Segmenter {
     return out;
   }
 
+  // Depends on the two tips' rings and the surface only, not on the volume
+  // that asks: the recursion and later viewpoints ask about the same tips
+  // again (a limb's end is a tip of every volume that reaches it), so the
+  // answer is kept per pair.
   bool Compatible(uint32_t ta, uint32_t tb) {
+    const uint64_t key = (uint64_t{std::min(ta, tb)} << 32) | std::max(ta, tb);
+    if (const auto it = compatible_.find(key); it != compatible_.end()) return it->second;
     const std::vector<uint32_t> ra = RingSamples(ta), rb = RingSamples(tb);
-    for (uint32_t va : ra) {
-      for (uint32_t vb : rb) {
-        if (BridgeOutside(mesh_.positions[va], mesh_.positions[vb])) return false;
+    bool ok = true;
+    for (size_t i = 0; i < ra.size() && ok; ++i) {
+      for (size_t j = 0; j < rb.size() && ok; ++j) {
+        // Ordered from the lower tip so the answer does not depend on who asks.
+        const uint32_t va = ta < tb ? ra[i] : rb[j], vb = ta < tb ? rb[j] : ra[i];
+        if (BridgeOutside(mesh_.positions[va], mesh_.positions[vb])) ok = false;
       }
     }
-    return true;
+    compatible_.emplace(key, ok);
+    return ok;
   }
 
   bool AllCompatible(const std::vector<uint32_t>& tips) {
@@ -430,6 +441,7 @@ class Segmenter {
   std::vector<NodeSegment> segments_;
   std::vector<std::vector<uint32_t>> node_segments_;
   std::vector<uint32_t> shared_;  // scratch of RepeatsSegment
+  std::unordered_map<uint64_t, bool> compatible_;  // per tip pair (lower << 32 | higher)
 };
 
 // Cleans the input into something the later steps can rely on: faces with
