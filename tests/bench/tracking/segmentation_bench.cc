@@ -171,6 +171,7 @@ Row RunCase(const Case& c, int runs) {
 
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 9;
+  std::printf("start: %s\n", testing::LoadAverageText().c_str());
   std::vector<Case> cases;
   {
     // Marching tetrahedra at 2 cm, then simplified to ~5,000 vertices: an
@@ -209,12 +210,15 @@ int main(int argc, char** argv) {
 #endif
   std::vector<Row> rows;
   for (const Case& c : cases) rows.push_back(RunCase(c, runs));
-  std::printf("\nsummary (median of %d runs; target: ours <= 30 ms for a ~5,000-vertex hull)\n", runs);
-  std::printf("  %-28s %6s %10s %10s %10s %10s %8s\n", "hull", "V", "ours wall", "ours cpu", "base wall", "base cpu",
-              "cpu ratio");
+  std::printf("\nsummary (median of %d runs; target: ours <= 30 ms for a ~5,000-vertex hull; %s)\n", runs,
+              testing::LoadAverageText().c_str());
+  std::printf("  ours proc: process CPU, all threads (thickness rays are traced on oneTBB workers)\n");
+  std::printf("  %-28s %6s %10s %10s %10s %10s %10s %10s\n", "hull", "V", "ours wall", "ours cpu", "ours proc",
+              "base wall", "base cpu", "proc ratio");
   for (const Row& r : rows) {
-    std::printf("  %-28s %6zu %10.2f %10.2f %10.2f %10.2f %8.1f\n", r.name.c_str(), r.vertices, r.ours.wall,
-                r.ours.thread_cpu, r.base.wall, r.base.thread_cpu, r.ours.thread_cpu / r.base.thread_cpu);
+    std::printf("  %-28s %6zu %10.2f %10.2f %10.2f %10.2f %10.2f %10.1f\n", r.name.c_str(), r.vertices, r.ours.wall,
+                r.ours.thread_cpu, r.ours.process_cpu, r.base.wall, r.base.thread_cpu,
+                r.ours.process_cpu / r.base.process_cpu);
   }
   return 0;
 }

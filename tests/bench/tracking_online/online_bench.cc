@@ -134,9 +134,9 @@ void Run(const std::string& name, const std::vector<TriangleMesh>& frames) {
       "%-34s %6zu vertices  live segments %4.0f  online update: wall %7.2f ms  thread-CPU %7.2f ms  process-CPU %7.2f ms "
       "(features %.2f, icp %.2f, cover %.2f wall)  over %zu frames (%zu re-segmented, not counted)\n"
       "%-34s %6s           per-frame baseline:        wall %7.2f ms  thread-CPU %7.2f ms  process-CPU %7.2f ms  "
-      "ratio %.1fx (process CPU)\n",
+      "ratio %.1fx (process CPU)  %s\n",
       name.c_str(), frames.empty() ? 0 : vertices / frames.size(), Median(segs), Median(wall), ours, Median(pcpu), Median(features),
-      Median(icp), Median(cover), wall.size(), resegmented, "", "", Median(base_wall), base, Median(base_pcpu), Median(pcpu) > 0 ? Median(base_pcpu) / Median(pcpu) : 0.0);
+      Median(icp), Median(cover), wall.size(), resegmented, "", "", Median(base_wall), base, Median(base_pcpu), Median(pcpu) > 0 ? Median(base_pcpu) / Median(pcpu) : 0.0, testing::LoadAverageText().c_str());
 }
 
 }  // namespace

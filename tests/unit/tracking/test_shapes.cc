@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <unordered_map>
@@ -164,6 +166,14 @@ std::vector<Capsule> StickFigure() {
       {V(0.09, 0, 0.85), V(0.16, 0, 0.07), 0.07, 6},    // right leg
       {V(-0.09, 0, 0.85), V(-0.16, 0, 0.07), 0.07, 7},  // left leg
   };
+}
+
+std::string LoadAverageText() {
+  double load[3] = {0.0, 0.0, 0.0};
+  if (getloadavg(load, 3) != 3) return "load average unknown";
+  char text[96];
+  std::snprintf(text, sizeof text, "load average %.2f %.2f %.2f (1/5/15 min)", load[0], load[1], load[2]);
+  return text;
 }
 
 }  // namespace hullcast::tracking::testing

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,5 +33,10 @@ std::vector<Capsule> LShape();
 std::vector<Capsule> Dumbbell();
 // Torso, head, two arms (upper+lower, elbows bent) and two legs: 1.8 m tall.
 std::vector<Capsule> StickFigure();
+
+// "load average 1.23 0.98 0.75 (1/5/15 min)": the tracking benchmarks print
+// it beside their figures (measured while other work runs, wall time is
+// inflated more than CPU time).
+std::string LoadAverageText();
 
 }  // namespace hullcast::tracking::testing
