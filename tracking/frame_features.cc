@@ -6,6 +6,8 @@
 #include <limits>
 #include <unordered_map>
 
+#include <tbb/parallel_invoke.h>
+
 #include "tracking/eccentricity.h"
 
 namespace hullcast::tracking {
@@ -97,23 +99,29 @@ std::unique_ptr<FrameGeometry> FrameGeometry::Build(const TriangleMesh& mesh, co
     copy.ComputeVertexNormals();
     g->normals_ = std::move(copy.normals);
   }
-  g->index_ = std::make_unique<PointIndex>(g->positions_);
-  g->graph_ = BuildVertexGraph(mesh);
-  if (options.eccentricity) {
-    double edge = 0.0;
-    size_t edges = 0;
-    for (const double l : g->graph_.lengths) edge += l, ++edges;
-    edge = edges ? edge / static_cast<double>(edges) : 0.0;
-    if (edge > 0.0) {
-      g->eccentricity_ = PatchEccentricity(g->positions_, g->graph_, options.patch_cell_edges * edge,
-                                           options.eccentricity_samples);
-    } else {
-      g->eccentricity_.assign(g->positions_.size(), 0.0f);
-    }
-  }
+  // The kd-tree and the graph (with the eccentricity on it) are independent:
+  // built side by side.
+  tbb::parallel_invoke([&] { g->index_ = std::make_unique<PointIndex>(g->positions_); },
+                       [&] { g->BuildGraphAndEccentricity(mesh, options); });
   g->use_diameter_ = options.shape_diameter;
   g->diameter_.assign(g->positions_.size(), std::numeric_limits<float>::quiet_NaN());
   return g;
+}
+
+void FrameGeometry::BuildGraphAndEccentricity(const TriangleMesh& mesh, const FrameFeatureOptions& options) {
+  graph_ = BuildVertexGraph(mesh);
+  if (options.eccentricity) {
+    double edge = 0.0;
+    size_t edges = 0;
+    for (const double l : graph_.lengths) edge += l, ++edges;
+    edge = edges ? edge / static_cast<double>(edges) : 0.0;
+    if (edge > 0.0) {
+      eccentricity_ = PatchEccentricity(positions_, graph_, options.patch_cell_edges * edge,
+                                      options.eccentricity_samples);
+    } else {
+      eccentricity_.assign(positions_.size(), 0.0f);
+    }
+  }
 }
 
 void FrameGeometry::PrepareDiameters() const {

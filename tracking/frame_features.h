@@ -72,6 +72,7 @@ class FrameGeometry {
 
  private:
   FrameGeometry() = default;
+  void BuildGraphAndEccentricity(const TriangleMesh& mesh, const FrameFeatureOptions& options);
   std::vector<Eigen::Vector3d> positions_, normals_;
   std::vector<Triangle> faces_;
   std::unique_ptr<PointIndex> index_;

@@ -12,6 +12,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include "core/clock.h"
 #include "tracking/point_index.h"
@@ -729,13 +730,17 @@ TrackerFrame Tracker::Track(const TriangleMesh& input, FrameId frame_id) {
     report(nullptr);
     return out;
   }
-  const TopologyReport topo = AnalyzeTopology(input);
+  // The topology check (for the warning) and the frame's geometry are
+  // independent reads of the input: side by side.
+  Stopwatch feature_watch;
+  TopologyReport topo;
+  std::unique_ptr<FrameGeometry> built;
+  tbb::parallel_invoke([&] { topo = AnalyzeTopology(input); },
+                       [&] { built = FrameGeometry::Build(input, options_.features); });
+  const std::unique_ptr<FrameGeometry> frame = std::move(built);
   if (!topo.manifold || !topo.closed) {
     s.warnings.push_back("mesh is not a closed manifold (" + topo.ToString() + "): tracking it anyway");
   }
-
-  Stopwatch feature_watch;
-  const std::unique_ptr<FrameGeometry> frame = FrameGeometry::Build(input, options_.features);
   const auto& positions = frame->positions();
   const auto& normals = frame->normals();
   s.ms_features = Ms(feature_watch);
