@@ -207,6 +207,11 @@ int Run(const ReconstructArgs& a) {
     j << "  \"manifold\": " << (s.manifold ? "true" : "false") << ",\n";
     j << "  \"components\": " << s.components << ",\n";
     j << "  \"dropped_components\": " << s.dropped_components << ",\n";
+    j << "  \"unseen_components\": " << s.unseen_components << ",\n";
+    // Views cut by the border (or empty) constrain only what they see
+    // (recon/view_cone.h); a degenerate frame is recomputed with bounded cones.
+    j << "  \"complement_views\": " << s.complement_views << ",\n";
+    j << "  \"bounded_fallback\": " << (s.bounded_fallback ? "true" : "false") << ",\n";
     j << "  \"degenerate\": {\"epipole_at_infinity\": " << s.epipole_at_infinity
       << ", \"collinear_tests\": " << s.collinear_tests << ", \"parallel_faces\": " << s.parallel_faces
       << ", \"centre_inside_rays\": " << s.centre_inside_rays << ", \"unbounded_rays\": " << s.unbounded_rays

@@ -90,22 +90,30 @@ struct EdgeGrid {
   int nx = 0, ny = 0;
   std::vector<uint32_t> start, items;
   // Chebyshev distance (in cells, saturated) from each cell to the nearest
-  // cell holding an edge: a walk whose projection stays within that distance
-  // of its first cell crosses no contour edge of this camera and is skipped
-  // without visiting cells (most cameras see a hull point deep inside or far
-  // outside their silhouette).
+  // cell holding an edge: a walk whose projection stays within the block of
+  // empty cells around its first cell crosses no contour edge of this camera
+  // and is skipped without visiting cells (most cameras see a hull point deep
+  // inside or far outside their silhouette).
   std::vector<uint8_t> clear;
+  double inv_cell = 1;
 
-  // True when segment p→q provably touches no non-empty cell.
+  // True when segment p→q provably crosses no edge: q lies strictly inside
+  // the (2D - 1)² block of cells centred on p's cell, all of which are empty
+  // (D = clear[p's cell]). An edge is filed in every cell it comes within
+  // 1e-6 cell of (ForCellsAlong's slack), so empty cells hold no edge even
+  // where a rounded cell index is off by one at a boundary; the 1e-9 margin
+  // covers the rounding of q's cell coordinates.
   bool SegmentClear(const Eigen::Vector2d& p, const Eigen::Vector2d& q) const {
     if (nx == 0) return true;
-    const double fx0 = (p.x() - x0) / cell, fy0 = (p.y() - y0) / cell;
+    const double fx0 = (p.x() - x0) * inv_cell, fy0 = (p.y() - y0) * inv_cell;
     if (!(fx0 >= 0 && fy0 >= 0 && fx0 < nx && fy0 < ny)) return false;
     const int cx = int(fx0), cy = int(fy0);
-    const double reach = std::max(std::abs(q.x() - p.x()), std::abs(q.y() - p.y())) / cell;
-    // A cell at Chebyshev distance d from the start cell is at least d - 1
-    // cells away; ForCellsAlong's slack adds at most one more cell.
-    return reach + 2 < double(clear[size_t(cy) * nx + cx]);
+    const int d = clear[size_t(cy) * nx + cx];
+    if (d == 0) return false;
+    constexpr double kMargin = 1e-9;
+    const double fx1 = (q.x() - x0) * inv_cell, fy1 = (q.y() - y0) * inv_cell;
+    return fx1 > cx - d + 1 + kMargin && fx1 < cx + d - kMargin && fy1 > cy - d + 1 + kMargin &&
+           fy1 < cy + d - kMargin;
   }
 
   template <typename Fn>
@@ -253,6 +261,7 @@ void BuildGrid(const std::vector<Face>& faces, uint32_t begin, uint32_t end, con
   g.cell = std::max(opt.grid_cell_px, span / opt.max_grid_cells);
   g.x0 = minx - g.cell;
   g.y0 = miny - g.cell;
+  g.inv_cell = 1 / g.cell;
   g.nx = int((maxx - g.x0) / g.cell) + 2;
   g.ny = int((maxy - g.y0) / g.cell) + 2;
   std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (cell, face)
@@ -329,6 +338,26 @@ struct Bound {
 struct Interval {
   Bound lo, hi;
 };
+// Viewing edges of one ray: most rays have one or two, stored inline (no
+// allocation per ray); the rest spill into `more`.
+struct RayOut {
+  std::array<Interval, 2> first;
+  uint8_t nfirst = 0, centre = 0, unbounded = 0;
+  std::vector<Interval> more;
+  void Add(const Interval& iv) {
+    if (nfirst < first.size()) {
+      first[nfirst++] = iv;
+    } else {
+      more.push_back(iv);
+    }
+  }
+  template <typename Fn>
+  void ForEach(Fn&& fn) const {
+    for (uint8_t i = 0; i < nfirst; ++i) fn(first[i]);
+    for (const Interval& iv : more) fn(iv);
+  }
+};
+
 struct RayCrossing {
   double t;
   uint32_t gen;
@@ -469,6 +498,7 @@ class Hull {
   std::vector<Cam> cams_;
   std::vector<Face> faces_;
   std::vector<PairBins> bins_;  // [i * N + j]
+  std::vector<uint32_t> clip_cams_;  // used cameras with faces: the cones a walk can leave
   std::vector<Vertex> verts_;
   KeyIndex index_;
   Eigen::Vector3d box_lo_, box_hi_;
@@ -541,6 +571,9 @@ void Hull::Prepare() {
     cam.face_end = uint32_t(faces_.size());
   }
   s_.cone_faces = faces_.size();
+  for (uint32_t c = 0; c < n; ++c) {
+    if (cams_[c].used && cams_[c].face_begin != cams_[c].face_end) clip_cams_.push_back(c);
+  }
   for (Cam& c : cams_) {
     s_.cameras_used += c.used;
     c.pts.resize(c.face_end - c.face_begin);
@@ -569,10 +602,7 @@ void Hull::ViewingEdges() {
   const size_t n = cams_.size();
   index_.Reserve(2 * faces_.size());
   verts_.reserve(2 * faces_.size());
-  struct RayOut {
-    std::vector<Interval> edges;
-    uint8_t centre = 0, unbounded = 0;
-  };
+
   std::vector<RayOut> rays(faces_.size());
   ParallelFor(opt_.parallel, faces_.size(), 64, [&](size_t f) {
     const Face& F = faces_[f];
@@ -660,7 +690,18 @@ void Hull::ViewingEdges() {
           cross(g);
         }
       }
-      std::sort(xs.begin(), xs.end(), [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
+      // A ray crosses a handful of edges per camera: insertion sort (what
+      // std::sort does below 16 elements, so ties keep the same order).
+      if (xs.size() <= 16) {
+        for (size_t u = 1; u < xs.size(); ++u) {
+          const RayCrossing x = xs[u];
+          size_t w = u;
+          for (; w > 0 && x.t < xs[w - 1].t; --w) xs[w] = xs[w - 1];
+          xs[w] = x;
+        }
+      } else {
+        std::sort(xs.begin(), xs.end(), [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
+      }
       mine.clear();
       if (xs.empty() && cj.complement && E.z() <= 0) {
         // No crossing of B_j's cone, and the ray starts behind camera j: the
@@ -734,7 +775,7 @@ void Hull::ViewingEdges() {
         out.unbounded = 1;
         continue;
       }
-      out.edges.push_back(iv);
+      out.Add(iv);
     }
     if (collinear) collinear_.fetch_add(collinear, std::memory_order_relaxed);
     if (parallel) parallel_.fetch_add(parallel, std::memory_order_relaxed);
@@ -746,14 +787,14 @@ void Hull::ViewingEdges() {
     const RayOut& r = rays[f];
     s_.centre_inside_rays += r.centre;
     s_.unbounded_rays += r.unbounded;
-    if (r.edges.empty()) continue;
+    if (r.nfirst == 0) continue;
     const Face& F = faces_[f];
     const Cam& ci = cams_[F.cam];
     const Eigen::Vector3d D = ci.Direction(F.a);
-    for (const Interval& iv : r.edges) {
+    r.ForEach([&](const Interval& iv) {
       bool c0, c1;
       const Key k0 = MakeKey(F.prev, uint32_t(f), iv.lo.gen), k1 = MakeKey(F.prev, uint32_t(f), iv.hi.gen);
-      if (k0 == k1) continue;
+      if (k0 == k1) return;
       const int32_t v0 = FindOrAdd(k0, ci.C + iv.lo.t * D, c0);
       const int32_t v1 = FindOrAdd(k1, ci.C + iv.hi.t * D, c1);
       // The ray slot is the one whose excluded generator is the other camera's face.
@@ -764,7 +805,7 @@ void Hull::ViewingEdges() {
       const int q0 = slot(v0, iv.lo.gen), q1 = slot(v1, iv.hi.gen);
       if (verts_[v0].nbr[q0] != -1 || verts_[v1].nbr[q1] != -1) {
         ++s_.walk_conflicts;
-        continue;
+        return;
       }
       verts_[v0].nbr[q0] = v1;
       verts_[v1].nbr[q1] = v0;
@@ -773,7 +814,7 @@ void Hull::ViewingEdges() {
         box_lo_ = box_lo_.cwiseMin(x);
         box_hi_ = box_hi_.cwiseMax(x);
       }
-    }
+    });
   }
   if (s_.viewing_edges > 0) {
     const Eigen::Vector3d c = 0.5 * (box_lo_ + box_hi_);
@@ -858,9 +899,9 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
     }
   }
   // Exit events: the line leaves the cone of another camera k.
-  for (size_t k = 0; k < cams_.size(); ++k) {
+  for (const uint32_t k : clip_cams_) {
+    if (k == Fa.cam || k == Fb.cam) continue;
     const Cam& ck = cams_[k];
-    if (!ck.used || k == Fa.cam || k == Fb.cam || ck.face_begin == ck.face_end) continue;
     const Eigen::Vector3d h0 = ck.P.leftCols<3>() * v.x + ck.P.col(3);
     const Eigen::Vector3d hd = ck.P.leftCols<3>() * dir;
     Eigen::Vector2d p0, p1;
@@ -882,16 +923,6 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
     }
     // Fast path: the projected walk stays in empty cells, crosses nothing.
     if (ck.grid.SegmentClear(p0, p1)) continue;
-    {
-      const EdgeGrid& g = ck.grid;
-      const double fx0 = (p0.x() - g.x0) / g.cell, fy0 = (p0.y() - g.y0) / g.cell;
-      const double fx1 = (p1.x() - g.x0) / g.cell, fy1 = (p1.y() - g.y0) / g.cell;
-      const int cx = int(std::floor(fx0)), cy = int(std::floor(fy0));
-      if (cx >= 0 && cy >= 0 && cx < g.nx && cy < g.ny && int(std::floor(fx1)) == cx && int(std::floor(fy1)) == cy) {
-        const int cell = cy * g.nx + cx;
-        if (g.start[cell] == g.start[cell + 1]) continue;
-      }
-    }
     ck.grid.ForCellsAlong(p0, p1, [&](int cell) {
       for (uint32_t i = ck.grid.start[cell]; i < ck.grid.start[cell + 1]; ++i) {
         const uint32_t h = ck.grid.items[i];
@@ -938,14 +969,15 @@ void Hull::Walks() {
     // both ends if a round ran all at once. Rounds run in chunks, each merged
     // before the next starts, so a chunk skips the slots earlier chunks linked
     // (deterministic: chunk boundaries depend on the task list only).
-    const size_t chunks = tasks.size() >= 4096 ? 8 : tasks.size() >= 512 ? 4 : 1;
-    const size_t chunk = (tasks.size() + chunks - 1) / chunks;
+    // Chunks are strided (chunk c holds tasks c, c + chunks, ...): the two ends
+    // of an edge are nearby vertices, usually adjacent in the task list, so
+    // strides put them in different chunks and the second is skipped.
+    const size_t chunks = std::clamp<size_t>(tasks.size() / 512, 1, 32);
     next_tasks.clear();
-    for (size_t c0 = 0; c0 < tasks.size(); c0 += chunk) {
-      const size_t c1 = std::min(tasks.size(), c0 + chunk);
-      std::vector<Task> todo;
-      todo.reserve(c1 - c0);
-      for (size_t i = c0; i < c1; ++i) {
+    std::vector<Task> todo;
+    for (size_t c0 = 0; c0 < chunks; ++c0) {
+      todo.clear();
+      for (size_t i = c0; i < tasks.size(); i += chunks) {
         if (verts_[tasks[i].v].nbr[tasks[i].q] == -1) todo.push_back(tasks[i]);
       }
       s_.walks += todo.size();

@@ -1,6 +1,7 @@
 #include "recon/epvh_epipolar.h"
 
 #include <algorithm>
+#include <array>
 #include <limits>
 
 namespace hullcast::recon::epvh {
@@ -36,7 +37,8 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
     for (uint32_t k = 0; k < nf && ok; ++k) {
       const Eigen::Vector2d d = pts[k] - e;
       const double dt = pb.centre.x() * d.x() + pb.centre.y() * d.y();
-      if (!(dt > 1e-3 * d.norm())) {
+      // dt > 1e-3 |d| without the square root.
+      if (!(dt > 0 && dt * dt > 1e-6 * d.squaredNorm())) {
         ok = false;
         break;
       }
@@ -67,24 +69,26 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
     }
     pb.epipole_inside = in;
   }
-  // Bin ranges of each edge (two passes: count, then fill).
-  auto for_bins = [&](uint32_t k, auto&& fn) {
-    const double ka = keys[k], kb = keys[next[k]];
-    const double lo = std::min(ka, kb), hi = std::max(ka, kb);
-    const int b0 = pb.Bin(lo), b1 = pb.Bin(hi);
-    if (!pb.sector && hi - lo > 2.0) {  // the arc through key 0 (4)
-      for (int b = b1; b < pb.nbins; ++b) fn(b);
-      for (int b = 0; b <= b0; ++b) fn(b);
-    } else {
-      for (int b = b0; b <= b1; ++b) fn(b);
-    }
-  };
+  // Bin ranges of each edge, computed once (two passes over them: count,
+  // then fill). b0 > b1 marks the arc through key 0 (4): bins b1.. and ..b0.
+  thread_local std::vector<std::array<int, 2>> range;
+  range.resize(nf);
   for (uint32_t k = 0; k < nf; ++k) {
-    if (keys[k] == keys[next[k]]) {
+    const double ka = keys[k], kb = keys[next[k]];
+    if (ka == kb) {
       ++collinear;  // on a line through the epipole: never crossed
       continue;
     }
-    for_bins(k, [&](int b) { ++pb.start[b + 1]; });
+    const double lo = std::min(ka, kb), hi = std::max(ka, kb);
+    const int b0 = pb.Bin(lo), b1 = pb.Bin(hi);
+    if (!pb.sector && hi - lo > 2.0) {
+      range[k] = {b1, b0};
+      for (int b = b1; b < pb.nbins; ++b) ++pb.start[b + 1];
+      for (int b = 0; b <= b0; ++b) ++pb.start[b + 1];
+    } else {
+      range[k] = {b0, b1};
+      for (int b = b0; b <= b1; ++b) ++pb.start[b + 1];
+    }
   }
   for (int b = 1; b <= pb.nbins; ++b) pb.start[b] += pb.start[b - 1];
   pb.items.resize(pb.start[pb.nbins]);
@@ -93,8 +97,15 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
   for (uint32_t k = 0; k < nf; ++k) {
     const double ka = keys[k], kb = keys[next[k]];
     if (ka == kb) continue;
-    const EpipolarItem item{ka, kb, first_face + k, uint32_t(!pb.sector && std::abs(ka - kb) > 2.0)};
-    for_bins(k, [&](int b) { pb.items[fill[b]++] = item; });
+    const bool wrap = !pb.sector && std::abs(ka - kb) > 2.0;
+    const EpipolarItem item{ka, kb, first_face + k, uint32_t(wrap)};
+    const auto [r0, r1] = range[k];
+    if (wrap) {
+      for (int b = r0; b < pb.nbins; ++b) pb.items[fill[b]++] = item;
+      for (int b = 0; b <= r1; ++b) pb.items[fill[b]++] = item;
+    } else {
+      for (int b = r0; b <= r1; ++b) pb.items[fill[b]++] = item;
+    }
   }
 }
 
