@@ -499,6 +499,9 @@ class Hull {
   std::vector<Face> faces_;
   std::vector<PairBins> bins_;  // [i * N + j]
   std::vector<uint32_t> clip_cams_;  // used cameras with faces: the cones a walk can leave
+  // [i * N + k]: the order in which the rays of camera i are clipped by the
+  // other cameras, closest viewing directions first.
+  std::vector<uint32_t> ray_order_;
   std::vector<Vertex> verts_;
   KeyIndex index_;
   Eigen::Vector3d box_lo_, box_hi_;
@@ -574,6 +577,21 @@ void Hull::Prepare() {
   for (uint32_t c = 0; c < n; ++c) {
     if (cams_[c].used && cams_[c].face_begin != cams_[c].face_end) clip_cams_.push_back(c);
   }
+  // A ray outside the hull dies at the first cone that excludes it. Rays that
+  // die graze the object near camera i's rim, which the cameras beside i see
+  // almost the same way, so those cut most: cameras with the closest viewing
+  // directions come first (measured on dino-sparse: 14 % fewer instructions
+  // in the viewing edges than index order; the most oblique first cost 8 %
+  // more). The result does not depend on the order (an intersection of
+  // intervals), except which generator bounds an edge at an exact tie.
+  ray_order_.resize(n * n);
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t* o = ray_order_.data() + i * n;
+    for (uint32_t j = 0; j < n; ++j) o[j] = j;
+    std::stable_sort(o, o + n, [&](uint32_t a, uint32_t b) {
+      return std::abs(cams_[i].axis.dot(cams_[a].axis)) > std::abs(cams_[i].axis.dot(cams_[b].axis));
+    });
+  }
   for (Cam& c : cams_) {
     s_.cameras_used += c.used;
     c.pts.resize(c.face_end - c.face_begin);
@@ -613,7 +631,9 @@ void Hull::ViewingEdges() {
     thread_local std::vector<RayCrossing> xs;
     cur.assign(1, Interval{{0.0, kNone}, {kInf, kNone}});
     size_t collinear = 0, parallel = 0;
-    for (size_t j = 0; j < n && !cur.empty(); ++j) {
+    const uint32_t* order = ray_order_.data() + size_t(F.cam) * n;
+    for (size_t jj = 0; jj < n && !cur.empty(); ++jj) {
+      const size_t j = order[jj];
       const Cam& cj = cams_[j];
       if (j == F.cam || !cj.used) continue;
       if (cj.face_begin == cj.face_end) {  // a used view without faces sees nothing: empty cone
