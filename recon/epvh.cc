@@ -620,7 +620,6 @@ void Hull::ViewingEdges() {
   const size_t n = cams_.size();
   index_.Reserve(2 * faces_.size());
   verts_.reserve(2 * faces_.size());
-
   std::vector<RayOut> rays(faces_.size());
   ParallelFor(opt_.parallel, faces_.size(), 64, [&](size_t f) {
     const Face& F = faces_[f];
