@@ -11,6 +11,7 @@
 
 #include "core/camera.h"
 #include "core/mesh.h"
+#include "core/polygon.h"
 #include "core/status.h"
 
 namespace hullcast::recon {
@@ -18,6 +19,16 @@ namespace hullcast::recon {
 // An Embree 3 scene of one triangle mesh for occlusion rays: visibility of
 // vertices from cameras here, hull-silhouette queries in the tests.
 // Thread-safe queries once created.
+//
+// Built for one frame and thrown away (a live hull changes every frame), so
+// the build is the cheap one: every scene shares one process-wide Embree
+// device (rtcNewDevice costs 0.2–1 ms of CPU and starts its own thread
+// state; a worker would pay it 25 times a second) and the BVH is built at
+// RTC_BUILD_QUALITY_LOW (a third of the build CPU of the default for the
+// latency bench's ~4400-triangle hulls, 0.5 vs 1.5 ms; its ~7400 rays a
+// frame get ~10 % slower, 0.15 ms). Rays are traced one at a time: packets
+// of 16 (rtcOccluded16, one camera per packet) were 35 % slower here, the
+// rays of neighbouring vertex ids are not coherent enough.
 class MeshOccluder {
  public:
   static Result<std::unique_ptr<MeshOccluder>> Create(const TriangleMesh& mesh);
@@ -58,6 +69,7 @@ struct ColourSummary {
   size_t occluded = 0;  // of which blocked
   double mean_views = 0;  // cameras per coloured vertex
   double ms = 0;
+  double ms_scene = 0;    // of which normals + the Embree scene (BVH build)
 };
 
 // `images[i]` is camera i's colour image (8-bit BGR as cv::imread gives, or
@@ -77,15 +89,49 @@ Result<ColourSummary> ColourVertices(TriangleMesh& mesh, const std::vector<Camer
 // size (w, h). Lens distortion acts before K, so it is unchanged.
 Camera DownscaledCamera(const Camera& full, int downscale);
 
-struct ColourView {
-  Camera camera;  // of `image` (DownscaledCamera of the view's camera)
-  cv::Mat image;  // 8-bit BGR or Mono8, as cv::imdecode gives
+// The camera of an image resampled by (sx, sy) with pixel footprints kept
+// centred: u = (x + 0.5)·sx − 0.5 (likewise y), size (width, height).
+// DownscaledCamera is this with sx = w/W, sy = h/H.
+Camera ResampledCamera(const Camera& camera, double sx, double sy, int width, int height);
+
+// A pixel rectangle [x0, x1) × [y0, y1) of an image; empty when x1 <= x0 or y1 <= y0.
+struct PixelBox {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
 };
 
-// Decodes one view's JPEG against its full-size camera. InvalidArgument for a
-// downscale below 1; DataLoss when the bytes do not decode or the image is not
-// (W / s) × (H / s) 8-bit mono or colour (a wrong image would paint the mesh
-// with another camera's pixels).
-Result<ColourView> DecodeColourView(std::string_view jpeg, int downscale, const Camera& full);
+// The bounding box of a silhouette's outer rings grown by `margin` pixels,
+// clipped to width × height: a visual hull projects into every silhouette it
+// was carved from, so the colour pass needs no pixel outside it (the margin
+// covers bilinear samples and the rim).
+PixelBox SilhouetteBox(const Silhouette& silhouette, double margin, int width, int height);
+
+struct ColourDecodeOptions {
+  // Decode at 1/scale of the JPEG's size (1, 2, 4 or 8) with libjpeg's
+  // scaled inverse DCT: the reduced image is computed from the DCT
+  // coefficients directly (each output pixel the mean of its scale × scale
+  // block, pixel footprints centred as ResampledCamera assumes), so
+  // decoding costs about 1/scale² of the IDCT and colour conversion work.
+  int scale = 1;
+  // Decode only these pixels of the full-size camera's image (empty = all):
+  // the rows above are skipped without the IDCT (jpeg_skip_scanlines), the
+  // rows below not decoded at all, the columns cropped to the JPEG's iMCU
+  // grid (jpeg_crop_scanline). The view's camera is shifted to the crop.
+  PixelBox region;
+  Status Validate() const;
+};
+
+struct ColourView {
+  Camera camera;  // of `image`: the view's camera downscaled, scaled and cropped as decoded
+  cv::Mat image;  // 8-bit BGR or Mono8
+};
+
+// Decodes one view's JPEG against its full-size camera (libjpeg-turbo).
+// InvalidArgument for a downscale below 1 or bad decode options; DataLoss
+// when the bytes do not decode or the image is not (W / s) × (H / s) 8-bit
+// mono or colour (a wrong image would paint the mesh with another camera's
+// pixels).
+Result<ColourView> DecodeColourView(std::string_view jpeg, int downscale, const Camera& full,
+                                    const ColourDecodeOptions& decode = {});
 
 }  // namespace hullcast::recon

@@ -18,18 +18,23 @@ Status WorkerOptions::Validate() const {
   HC_RETURN_IF_ERROR(colour_options.Validate().WithContext("worker: colour"));
   HC_RETURN_IF_ERROR(draco.Validate().WithContext("worker: draco"));
   if (!v1::GeometryEncoding_IsValid(encoding)) return InvalidArgumentError("worker: unknown geometry encoding");
+  if (Status st = ColourDecodeOptions{colour_decode_scale, {}}.Validate(); !st.ok()) return st.WithContext("worker");
+  if (!(colour_crop_margin_px >= 0)) return InvalidArgumentError("worker: colour_crop_margin_px must not be negative");
   if (min_views < 2) return InvalidArgumentError("worker: min_views must be at least 2 (one view bounds nothing)");
   if (max_age_ns < 0) return InvalidArgumentError("worker: max_age must not be negative");
   return Status::Ok();
 }
 
 const std::set<std::string>& WorkerOptions::ConfigKeys() {
-  static const std::set<std::string> keys{"colour", "encoding", "draco_position_bits", "draco_speed"};
+  static const std::set<std::string> keys{"colour", "colour_decode_scale", "encoding", "draco_position_bits",
+                                             "draco_speed"};
   return keys;
 }
 
 Status WorkerOptions::ReadConfig(const YAML::Node& s, const std::string& where) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "colour", where, &colour));
+  HC_RETURN_IF_ERROR(ReadOptional(s, "colour_decode_scale", where, &colour_decode_scale));
+  if (Status st = ColourDecodeOptions{colour_decode_scale, {}}.Validate(); !st.ok()) return st.WithContext(where);
   std::string enc = encoding == v1::GEOMETRY_ENCODING_DRACO ? "draco" : "raw";
   HC_RETURN_IF_ERROR(ReadOptional(s, "encoding", where, &enc));
   if (enc == "raw") {
@@ -231,12 +236,17 @@ bool Worker::Colour(uint64_t frame_id, const std::vector<EpvhView>& views,
     if (!frames[i]->jpeg().empty()) with_image.push_back(i);
   }
   if (with_image.empty()) return false;
-  // JPEG decoding is most of the colouring cost at full size: one task per view.
+  // JPEG decoding is a large part of the colouring cost: one task per view.
   std::vector<Result<ColourView>> decoded(with_image.size(), Result<ColourView>(InternalError("not decoded")));
   auto decode = [&](size_t k) {
     const v1::SilhouetteFrame& f = *frames[with_image[k]];
-    decoded[k] = DecodeColourView(f.jpeg(), static_cast<int>(std::max<uint32_t>(1, f.jpeg_downscale())),
-                                  views[with_image[k]].camera);
+    const EpvhView& view = views[with_image[k]];
+    ColourDecodeOptions decode;
+    decode.scale = options_.colour_decode_scale;
+    decode.region = SilhouetteBox(view.silhouette, options_.colour_crop_margin_px, view.camera.width,
+                                  view.camera.height);
+    decoded[k] = DecodeColourView(f.jpeg(), static_cast<int>(std::max<uint32_t>(1, f.jpeg_downscale())), view.camera,
+                                  decode);
   };
   if (options_.colour_options.parallel) {
     tbb::parallel_for(size_t(0), with_image.size(), decode);

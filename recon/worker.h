@@ -63,6 +63,17 @@ struct WorkerOptions {
   // Per-vertex colour from the views' JPEGs (see above); false leaves meshes uncoloured.
   bool colour = true;
   ColourOptions colour_options;
+  // The views' JPEGs are decoded at 1/colour_decode_scale (1, 2, 4 or 8;
+  // libjpeg's scaled IDCT, recon/finishing.h ColourDecodeOptions) and only
+  // inside the silhouette's bounding box (+ colour_crop_margin_px pixels;
+  // the hull projects into every silhouette it was carved from, so no vertex
+  // samples outside it, and the colours are those of a whole decode). The
+  // crop halves the decode CPU of the latency bench's room (8 × 320×240:
+  // 1.1 vs 2.4 ms a frame); scale 2 saves only 0.2 ms more there and moves
+  // the colours by ~8 levels on average (tests/bench/latency/worker_bench),
+  // so it stays 1 for small images.
+  int colour_decode_scale = 1;
+  double colour_crop_margin_px = 4;
   // MeshFrame geometry: GEOMETRY_ENCODING_RAW arrays or GEOMETRY_ENCODING_DRACO.
   v1::GeometryEncoding encoding = v1::GEOMETRY_ENCODING_RAW;
   proto::DracoOptions draco;
@@ -71,6 +82,7 @@ struct WorkerOptions {
   // The worker's keys of the studio config's `recon:` section (ReconOptions::
   // FromConfig accepts them and calls ReadConfig):
   //   colour: true          # colour vertices from the views' JPEGs
+  //   colour_decode_scale: 1  # decode the JPEGs at 1/scale (1, 2, 4, 8)
   //   encoding: raw         # raw | draco (MeshFrame geometry)
   //   draco_position_bits: 14
   //   draco_speed: 7        # 0 = smallest .. 10 = fastest

@@ -78,18 +78,14 @@
 #include <thread>
 #include <vector>
 
-#include <yaml-cpp/yaml.h>
-
-#include "capture/jpeg.h"
-#include "capture/silhouette.h"
 #include "core/clock.h"
 #include "core/log.h"
 #include "core/transport.h"
 #include "proto/convert.h"
 #include "proto/messages.h"
-#include "simulator/studio.h"
 #include "server/monitor.h"
 #include "server/ws_frame.h"
+#include "tests/bench/latency/replay_views.h"
 #include "tests/e2e/e2e_room.h"
 
 using namespace hullcast;
@@ -328,44 +324,6 @@ class WsClient {
 
 // --- replay: the bench as the capture daemon ----------------------------------------
 
-// One SilhouetteFrame per camera for `distinct` frames of the performance
-// (after the empty stage), frame ids and times left to the publisher.
-Result<std::vector<std::vector<v1::SilhouetteFrame>>> RenderReplay(const std::string& config, int distinct) {
-  YAML::Node room;
-  try {
-    room = YAML::LoadFile(config);
-  } catch (const YAML::Exception& e) {
-    return InvalidArgumentError(config + ": " + e.what());
-  }
-  HC_ASSIGN_OR_RETURN(auto options, sim::SimOptions::FromYaml(room["sim"], config + ": sim"));
-  HC_ASSIGN_OR_RETURN(auto studio, sim::Studio::Create(options));
-  std::vector<std::vector<v1::SilhouetteFrame>> frames(distinct);
-  capture::SilhouetteExtractor extractor;  // capture's defaults, as capture_daemon.cc
-  capture::JpegImage jpeg;
-  for (int k = 0; k < distinct; ++k) {
-    for (int c = 0; c < studio->num_cameras(); ++c) {
-      sim::RenderedView view;
-      HC_RETURN_IF_ERROR(studio->RenderView(options.empty_frames + k, c, &view));
-      cv::Mat mask;
-      capture::SilhouetteResult result;
-      HC_RETURN_IF_ERROR(extractor.ProcessMask(view.mask, &mask, &result));
-      v1::SilhouetteFrame msg;
-      msg.set_schema_version(proto::kSchemaVersion);
-      msg.set_camera_id(studio->camera_ids()[c]);
-      msg.set_camera_index(static_cast<uint32_t>(c));
-      msg.set_width(static_cast<uint32_t>(view.rgb.cols));
-      msg.set_height(static_cast<uint32_t>(view.rgb.rows));
-      proto::SilhouetteToProto(result.silhouette, &msg);
-      const ImageView rgb{view.rgb.data, view.rgb.cols, view.rgb.rows, 3, view.rgb.step};
-      HC_RETURN_IF_ERROR(capture::EncodeJpeg(rgb, capture::JpegOptions{}, &jpeg));
-      msg.set_jpeg(jpeg.bytes.data(), jpeg.bytes.size());
-      msg.set_jpeg_downscale(1);
-      frames[k].push_back(std::move(msg));
-    }
-  }
-  return frames;
-}
-
 // Publishes room frame n's views at wall time n × period on `pub` until `stop`.
 // A tick the bench itself could not make within a period is skipped (counted):
 // it would otherwise be measured as recon latency.
@@ -529,12 +487,12 @@ int main(int argc, char** argv) {
   std::atomic<uint64_t> replay_published{0}, replay_skipped{0};
   if (replay) {
     Stopwatch sw;
-    auto frames = RenderReplay(config, a.replay_distinct);
+    auto frames = bench::RenderReplay(config, a.replay_distinct);
     if (!frames.ok()) {
       std::fprintf(stderr, "latency_bench: %s\n", frames.status().ToString().c_str());
       return 1;
     }
-    replay_frames = std::move(frames).value();
+    replay_frames = std::move(frames->frames);
     size_t bytes = 0;
     for (const auto& f : replay_frames)
       for (const auto& v : f) bytes += v.ByteSizeLong();

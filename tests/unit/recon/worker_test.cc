@@ -329,6 +329,42 @@ TEST_F(WorkerColourTest, JpegViewsColourTheMeshByMedianOverVisibleCameras) {
   }
 }
 
+// The colour pass decodes only the silhouette's bounding box: the colours are
+// exactly those of decoding every pixel (a margin wider than the image), at
+// every capture downscale; at decode scale 2 (libjpeg's 1/2 IDCT) they are
+// still the spheres' colours.
+TEST_F(WorkerColourTest, CroppedAndScaledDecodesKeepTheColours) {
+  for (int downscale : {1, 2, 3}) {
+    SCOPED_TRACE("downscale " + std::to_string(downscale));
+    WorkerOptions whole;
+    whole.colour_crop_margin_px = 1e6;
+    WorkerOptions scaled;
+    scaled.colour_decode_scale = 2;
+    auto w_crop = Worker::Create(scene_->calibration, {});
+    auto w_whole = Worker::Create(scene_->calibration, whole);
+    auto w_scaled = Worker::Create(scene_->calibration, scaled);
+    ASSERT_TRUE(w_crop.ok() && w_whole.ok() && w_scaled.ok());
+    auto cropped = w_crop->Process(Set(downscale));
+    auto all = w_whole->Process(Set(downscale));
+    auto half = w_scaled->Process(Set(downscale));
+    ASSERT_TRUE(cropped.ok() && all.ok() && half.ok());
+    ASSERT_FALSE(cropped->colors().empty());
+    EXPECT_EQ(cropped->colors(), all->colors());
+    auto mesh = proto::MeshFromProto(*half);
+    ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+    ASSERT_EQ(mesh->colors.size(), mesh->num_vertices());
+    EXPECT_GE(RightColours(*mesh), 0.95);
+    EXPECT_EQ(w_scaled->summary().bad_images, 0u);
+  }
+  WorkerOptions bad;
+  bad.colour_decode_scale = 3;
+  EXPECT_FALSE(Worker::Create(scene_->calibration, bad).ok());
+  bad = {};
+  EXPECT_FALSE(bad.ReadConfig(YAML::Load("{colour_decode_scale: 5}"), "recon").ok());
+  ASSERT_TRUE(bad.ReadConfig(YAML::Load("{colour_decode_scale: 4}"), "recon").ok());
+  EXPECT_EQ(bad.colour_decode_scale, 4);
+}
+
 TEST_F(WorkerColourTest, NoJpegOrColourOffGivesNoColours) {
   auto worker = Worker::Create(scene_->calibration, {});
   ASSERT_TRUE(worker.ok());
