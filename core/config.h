@@ -17,7 +17,11 @@ namespace hullcast {
 
 struct Endpoints {
   std::string capture_pub = "tcp://127.0.0.1:7100";     // capture → recon, PUB/SUB topic = camera id
-  std::string assembler_push = "tcp://127.0.0.1:7110";  // assembler → workers, PUSH/PULL
+  // Assembler → workers: the assembler binds a ROUTER, each worker connects a
+  // DEALER and reports its free slots; ViewSets go to the least-loaded worker
+  // (recon/assembler_dispatch.h; ROUTER/DEALER since 0e525b5, DESIGN.md §2's
+  // table still says PUSH/PULL). The key keeps its old name for configs.
+  std::string assembler_push = "tcp://127.0.0.1:7110";
   std::string sequencer_pull = "tcp://127.0.0.1:7111";  // workers → sequencer, PUSH/PULL
   std::string mesh_pub = "tcp://127.0.0.1:7120";        // recon → tracking, server; topic "mesh"
   std::string track_pub = "tcp://127.0.0.1:7130";       // tracking → server; topic "track"

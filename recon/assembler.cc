@@ -1,6 +1,7 @@
 #include "recon/assembler.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_set>
@@ -22,6 +23,18 @@ Status AssemblerOptions::Validate() const {
                                 std::to_string(expected_camera_ids.size()) + " expected cameras");
   }
   if (deadline_ns <= 0) return InvalidArgumentError("assembler: deadline must be positive");
+  if (adaptive_window > 0) {
+    if (!(adaptive_quantile > 0 && adaptive_quantile <= 1)) {
+      return InvalidArgumentError("assembler: adaptive_quantile must be in (0, 1]");
+    }
+    if (!(adaptive_factor >= 1)) return InvalidArgumentError("assembler: adaptive_factor must be at least 1");
+    if (adaptive_slack_ns < 0 || adaptive_min_ns <= 0) {
+      return InvalidArgumentError("assembler: adaptive slack must not be negative and the minimum must be positive");
+    }
+    if (adaptive_min_samples == 0 || adaptive_min_samples > adaptive_window) {
+      return InvalidArgumentError("assembler: adaptive_min_samples must be in 1..adaptive_window");
+    }
+  }
   if (max_frames_in_flight == 0) return InvalidArgumentError("assembler: max_frames_in_flight must be at least 1");
   if (history == 0) return InvalidArgumentError("assembler: history must be at least 1");
   if (restart_gap == 0) return InvalidArgumentError("assembler: restart_gap must be at least 1");
@@ -37,7 +50,7 @@ std::string AssemblerSummary::ToString() const {
     << "), in flight " << in_flight << ", restarts " << restarts << ", settled early " << settled
     << ", closed in order " << closed_in_order
     << ", assembly ms mean " << assembly_ms_mean
-    << " max " << assembly_ms_max;
+    << " max " << assembly_ms_max << ", deadline ms " << deadline_ms;
   return s.str();
 }
 
@@ -47,6 +60,36 @@ Assembler::Assembler(AssemblerOptions options, std::function<int64_t()> wall_clo
   if (!wall_clock_) wall_clock_ = [] { return WallNanos(); };
   for (size_t i = 0; i < options_.expected_camera_ids.size(); ++i) index_of_[options_.expected_camera_ids[i]] = i;
   streams_.resize(options_.expected_camera_ids.size());
+  current_deadline_ns_ = options_.deadline_ns;
+  summary_.deadline_ms = current_deadline_ns_ * 1e-6;
+}
+
+int64_t Assembler::CurrentDeadline() const { return current_deadline_ns_; }
+
+void Assembler::RecordSpread(uint64_t frame_id, int64_t first_ns, int64_t last_ns) {
+  if (options_.adaptive_window == 0) return;
+  spreads_.push_back({frame_id, first_ns, std::max<int64_t>(0, last_ns - first_ns)});
+  while (spreads_.size() > options_.adaptive_window) spreads_.pop_front();
+  if (spreads_.size() < options_.adaptive_min_samples) return;
+  std::vector<int64_t> v;
+  v.reserve(spreads_.size());
+  for (const auto& s : spreads_) v.push_back(s.spread_ns);
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::ceil(options_.adaptive_quantile * v.size())) - 1);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  const double want = options_.adaptive_factor * static_cast<double>(v[k]) + static_cast<double>(options_.adaptive_slack_ns);
+  current_deadline_ns_ = std::clamp(static_cast<int64_t>(want), std::min(options_.adaptive_min_ns, options_.deadline_ns),
+                                    options_.deadline_ns);
+  summary_.deadline_ms = current_deadline_ns_ * 1e-6;
+}
+
+void Assembler::RecordLateView(uint64_t frame_id, int64_t now_ns) {
+  // Newest first: a late view is for a recent frame.
+  for (auto it = spreads_.rbegin(); it != spreads_.rend(); ++it) {
+    if (it->frame_id == frame_id) {
+      it->spread_ns = std::max(it->spread_ns, now_ns - it->first_ns);
+      return;
+    }
+  }
 }
 
 bool Assembler::GivenUp(const OpenFrame& f, size_t cam) const {
@@ -153,6 +196,7 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
     finished_order_.clear();
     newest_finished_.reset();
     forgotten_max_.reset();
+    spreads_.clear();  // ids of the old sequence would match new frames' late views
     for (auto& c : streams_) c.seen = false;
   }
   // The camera's stream: a view with dropped_before > 0 says the frames since
@@ -170,6 +214,7 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
   auto it = open_.find(id);
   if (it == open_.end() && IsFinished(id)) {
     ++summary_.late;
+    RecordLateView(id, now_ns);
     Log("recon")->debug("assembler: late view of frame {} from '{}'", id, view.camera_id());
     return Status::Ok();
   }
@@ -180,7 +225,7 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
     OpenFrame f;
     f.frame_id = id;
     f.first_ns = now_ns;
-    f.deadline_ns = now_ns + options_.deadline_ns;
+    f.deadline_ns = now_ns + current_deadline_ns_;
     f.views.resize(options_.expected_camera_ids.size());
     f.given_up.assign(options_.expected_camera_ids.size(), false);
     it = open_.emplace(id, std::move(f)).first;
@@ -195,6 +240,7 @@ Status Assembler::AddParsed(v1::SilhouetteFrame view, int64_t now_ns, std::vecto
   }
   slot = std::move(view);
   f.given_up[cam] = false;
+  f.last_ns = now_ns;
   ++f.count;
   ++summary_.views;
   // Closes this frame when complete, and what this view settles (its camera
@@ -250,6 +296,7 @@ void Assembler::CloseOne(std::map<uint64_t, OpenFrame>::iterator it, int64_t now
   open_.erase(it);
   summary_.in_flight = open_.size();
   Remember(f.frame_id);
+  RecordSpread(f.frame_id, f.first_ns, f.last_ns);
   if (evicted) ++summary_.evicted;
   const size_t expected = f.views.size();
   if (f.count < expected && f.count < options_.RequiredViews()) {

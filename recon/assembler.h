@@ -22,6 +22,9 @@
 //  - at its deadline (measured from the arrival of its first view) when at
 //    least `min_cameras` views are there (partial; the missing ids go into
 //    ViewSet.missing_camera_ids), or
+//    The deadline is fixed (deadline_ns) or adaptive (`adaptive_window` > 0):
+//    derived from how far apart the views of recent frames arrived, see
+//    AssemblerOptions; or
 //  - earlier, when more than `max_frames_in_flight` frames are open and it is
 //    the oldest (same rule: partial if enough views, else dropped).
 // Each emitted ViewSet names the one emitted before it (previous_frame_id,
@@ -73,6 +76,24 @@ struct AssemblerOptions {
   // trigger arrive within a few ms of each other, so a view more than half a
   // period behind the first one belongs to a camera that lost the frame.
   int64_t deadline_ns = 60'000'000;
+  // Adaptive deadline (0 = off, the fixed deadline_ns): the deadline a new
+  // frame gets is adaptive_factor × the adaptive_quantile of the arrival
+  // spreads of the last adaptive_window frames + adaptive_slack_ns, at least
+  // adaptive_min_ns and at most deadline_ns. A frame's spread is the time
+  // from its first view to its last, late views included (the finished
+  // frames' first arrival times are kept for them), so a deadline that
+  // closes frames too early still sees the views it cut off and grows
+  // again. Why: a fixed 1.5 frame periods is most of a 60 ms trigger-to-
+  // browser budget, paid in full by every frame that misses a view, while
+  // the views of one trigger usually arrive within a few ms of each other;
+  // the wait a frame needs is what the room's cameras show, not a constant.
+  // Until adaptive_min_samples frames have been seen, deadline_ns applies.
+  size_t adaptive_window = 0;
+  double adaptive_quantile = 0.95;
+  double adaptive_factor = 1.25;
+  int64_t adaptive_slack_ns = 3'000'000;
+  int64_t adaptive_min_ns = 8'000'000;
+  size_t adaptive_min_samples = 20;
   // See the top: a camera's view behind its view of a later frame is never
   // waited for. Turn off only for sources that reorder one camera's views.
   bool camera_streams_in_order = true;
@@ -124,6 +145,7 @@ struct AssemblerSummary {
   // Latency from a frame's first view to its emission (monotonic), emitted frames.
   double assembly_ms_mean = 0;
   double assembly_ms_max = 0;
+  double deadline_ms = 0;       // the deadline a frame opened now gets (adaptive or fixed)
 
   uint64_t bad() const { return corrupt + schema_mismatch + invalid + unknown_camera + topic_mismatch; }
   uint64_t emitted() const { return complete + partial; }
@@ -147,6 +169,8 @@ class Assembler {
   void Poll(int64_t now_ns, std::vector<v1::ViewSet>* out);
   // Earliest deadline of an open frame, nullopt when none is open.
   std::optional<int64_t> NextDeadline() const;
+  // The wait a frame opened now gets after its first view (ns).
+  int64_t CurrentDeadline() const;
   // Closes every open frame now (shutdown): partial or dropped by the same rule.
   void Flush(int64_t now_ns, std::vector<v1::ViewSet>* out);
 
@@ -157,6 +181,7 @@ class Assembler {
   struct OpenFrame {
     uint64_t frame_id = 0;
     int64_t first_ns = 0;
+    int64_t last_ns = 0;  // arrival of its newest view
     int64_t deadline_ns = 0;
     std::vector<std::optional<v1::SilhouetteFrame>> views;  // by expected index
     std::vector<bool> given_up;  // by expected index: the camera dropped this frame
@@ -176,6 +201,9 @@ class Assembler {
   void Close(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted, std::vector<v1::ViewSet>* out);
   void CloseOne(std::map<uint64_t, OpenFrame>::iterator it, int64_t now_ns, bool evicted, std::vector<v1::ViewSet>* out);
   void Remember(uint64_t frame_id);
+  // Adaptive deadline: a finished frame's arrival spread, and a late view's.
+  void RecordSpread(uint64_t frame_id, int64_t first_ns, int64_t last_ns);
+  void RecordLateView(uint64_t frame_id, int64_t now_ns);
   bool IsFinished(uint64_t frame_id) const;
 
   AssemblerOptions options_;
@@ -188,6 +216,13 @@ class Assembler {
   std::optional<uint64_t> forgotten_max_;             // largest id dropped from the history
   std::optional<uint64_t> last_emitted_;              // id of the last ViewSet emitted
   std::vector<CameraStream> streams_;                 // by expected index
+  struct Spread {
+    uint64_t frame_id;
+    int64_t first_ns;
+    int64_t spread_ns;
+  };
+  std::deque<Spread> spreads_;                        // the last adaptive_window finished frames
+  int64_t current_deadline_ns_ = 0;
   double assembly_ms_sum_ = 0;
   AssemblerSummary summary_;
 };

@@ -67,7 +67,7 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   std::set<std::string> keys = {"workers", "min_cameras", "deadline_ms", "max_frames_in_flight", "reorder_window",
                                  "max_wait_ms", "worker_queue", "push_hwm", "calibration", "summary_interval_s",
                                  "epvh_parallel", "adaptive_wait", "absent_after_frames", "max_age_ms",
-                                 "push_queue"};
+                                 "push_queue", "adaptive_deadline"};
   keys.insert(WorkerOptions::ConfigKeys().begin(), WorkerOptions::ConfigKeys().end());
   HC_RETURN_IF_ERROR(CheckKeys(s, keys, where));
   for (const auto& c : config.cameras) o.assembler.expected_camera_ids.push_back(c.id);
@@ -98,6 +98,11 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
   HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_wait", where, &o.sequencer.adaptive_wait));
+  // The live assembler adapts its deadline to the cameras' arrival spread
+  // (recon/assembler.h) over the last 4 s of frames; deadline_ms is its cap.
+  bool adaptive_deadline = true;
+  HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_deadline", where, &adaptive_deadline));
+  o.assembler.adaptive_window = adaptive_deadline ? static_cast<size_t>(std::max(20.0, std::round(4 * config.frame_rate))) : 0;
   int absent_after = static_cast<int>(o.assembler.absent_after_frames);
   HC_RETURN_IF_ERROR(ReadOptional(s, "absent_after_frames", where, &absent_after));
   if (s.IsDefined() && s.IsMap()) HC_RETURN_IF_ERROR(o.worker.ReadConfig(s, where));  // colour, encoding, draco_*
@@ -297,9 +302,10 @@ void AssemblerDaemon::Dispatch(int64_t now_ns) {
 
 Status AssemblerDaemon::Run(const std::atomic<bool>& stop) {
   auto log = Log("recon");
-  log->info("assembler: views on {}, ViewSets on {} (least-loaded workers), {} cameras, min {}, deadline {} ms",
+  log->info("assembler: views on {}, ViewSets on {} (least-loaded workers), {} cameras, min {}, deadline {} ms{}",
             capture_address_, push_address_, options_.assembler.expected_camera_ids.size(),
-            options_.assembler.RequiredViews(), options_.assembler.deadline_ns * 1e-6);
+            options_.assembler.RequiredViews(), options_.assembler.deadline_ns * 1e-6,
+            options_.assembler.adaptive_window > 0 ? " at most (adaptive to the views' arrival spread)" : "");
   Ticker ticker(options_.loop.summary_interval_s);
   std::vector<v1::ViewSet> ready;
   while (!stop.load()) {

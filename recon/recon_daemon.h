@@ -54,7 +54,8 @@ namespace hullcast::recon {
 //   recon:
 //     workers: 2               # worker threads of `hullcast recon --role worker|all`
 //     min_cameras: 6           # fewest views of a partial frame (0 = all cameras)
-//     deadline_ms: 60          # default 1.5 frame periods of frame_rate
+//     deadline_ms: 60          # default 1.5 frame periods of frame_rate; the cap of the adaptive one
+//     adaptive_deadline: true  # wait ~1.25x the recent p95 arrival spread of a frame's views instead (assembler.h)
 //     absent_after_frames: 0   # a camera this many frames behind is not waited for (0 = off; assembler.h)
 //     max_frames_in_flight: 8
 //     reorder_window: 8

@@ -464,3 +464,97 @@ TEST(Assembler, ViewSetsNameThePreviousEmittedFrame) {
 
 }  // namespace
 }  // namespace hullcast::recon
+
+namespace hullcast::recon {
+namespace {
+
+// Adaptive deadline: the wait follows the arrival spread of recent frames'
+// views (p95 × 1.25 + 3 ms here), late views included, capped by deadline_ns.
+TEST(Assembler, AdaptiveDeadlineFollowsTheViewsArrivalSpread) {
+  AssemblerOptions o = Options(4, 2);
+  o.adaptive_window = 30;
+  o.adaptive_min_samples = 20;
+  ASSERT_TRUE(o.Validate().ok());
+  Assembler a(o);
+  std::vector<v1::ViewSet> out;
+  uint64_t id = 100;
+  int64_t t = 0;
+  // Four views over `spread` ms, cam03 last (or not at all when `late` < 0;
+  // at `late` ms after the first view when late > spread).
+  auto frame = [&](double spread, double late) {
+    const double at[4] = {0, spread * 0.3, spread * 0.6, late >= 0 ? late : spread};
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_TRUE(a.AddMessage("cam0" + std::to_string(c), Bytes(View("cam0" + std::to_string(c), id)),
+                               t + static_cast<int64_t>(at[c] * kMs), &out).ok());
+    }
+    if (late >= 0) {
+      // Poll up to the view's arrival: the deadline may close the frame first.
+      a.Poll(t + static_cast<int64_t>(at[3] * kMs) - 1, &out);
+      ASSERT_TRUE(a.AddMessage("cam03", Bytes(View("cam03", id)), t + static_cast<int64_t>(at[3] * kMs), &out).ok());
+    }
+    ++id;
+    t += 40 * kMs;
+  };
+  // Too few frames yet: the fixed deadline.
+  for (int i = 0; i < 19; ++i) frame(10, 10);
+  EXPECT_EQ(a.CurrentDeadline(), 60 * kMs);
+  frame(10, 10);
+  EXPECT_EQ(a.CurrentDeadline(), 15'500'000);  // 1.25 × 10 ms + 3 ms
+  EXPECT_NEAR(a.summary().deadline_ms, 15.5, 1e-9);
+  EXPECT_EQ(a.summary().complete, 20u);
+  // A frame without cam03 waits 15.5 ms after its first view, not 60.
+  out.clear();
+  const int64_t first = t;
+  frame(10, -1);
+  EXPECT_TRUE(out.empty());
+  a.Poll(first + 15'500'000 - 1, &out);
+  EXPECT_TRUE(out.empty());
+  a.Poll(first + 15'500'000, &out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_THAT(out[0].missing_camera_ids(), ElementsAre("cam03"));
+  // cam03 starts arriving 40 ms after the others: its first views are late
+  // (cut off by the short deadline), but they count, and the deadline grows
+  // until its views make the frame again.
+  out.clear();
+  for (int i = 0; i < 3; ++i) frame(10, 40);
+  EXPECT_GE(a.summary().late, 2u);
+  EXPECT_EQ(a.CurrentDeadline(), 53 * kMs);  // 1.25 × 40 ms + 3 ms
+  const uint64_t complete = a.summary().complete;
+  frame(10, 40);
+  EXPECT_EQ(a.summary().complete, complete + 1);
+  // Spreads beyond the cap: deadline_ns.
+  for (int i = 0; i < 5; ++i) frame(10, 100);
+  EXPECT_EQ(a.CurrentDeadline(), 60 * kMs);
+  // Tight spreads again: the window forgets, down to the minimum (8 ms).
+  for (int i = 0; i < 30; ++i) frame(1, 1);
+  EXPECT_EQ(a.CurrentDeadline(), 8 * kMs);
+}
+
+TEST(Assembler, FixedDeadlineWhenAdaptiveIsOffAndBadAdaptiveOptionsAreRefused) {
+  Assembler a(Options(2, 2));
+  std::vector<v1::ViewSet> out;
+  for (uint64_t i = 0; i < 50; ++i) {
+    ASSERT_TRUE(a.AddMessage("cam00", Bytes(View("cam00", i)), int64_t(i) * 40 * kMs, &out).ok());
+    ASSERT_TRUE(a.AddMessage("cam01", Bytes(View("cam01", i)), int64_t(i) * 40 * kMs + kMs, &out).ok());
+  }
+  EXPECT_EQ(out.size(), 50u);
+  EXPECT_EQ(a.CurrentDeadline(), 60 * kMs);
+  AssemblerOptions o = Options(2, 2);
+  o.adaptive_window = 10;
+  o.adaptive_min_samples = 11;
+  EXPECT_FALSE(o.Validate().ok());
+  o.adaptive_min_samples = 5;
+  o.adaptive_quantile = 0;
+  EXPECT_FALSE(o.Validate().ok());
+  o.adaptive_quantile = 0.9;
+  o.adaptive_factor = 0.5;
+  EXPECT_FALSE(o.Validate().ok());
+  o.adaptive_factor = 1;
+  o.adaptive_min_ns = 0;
+  EXPECT_FALSE(o.Validate().ok());
+  o.adaptive_min_ns = kMs;
+  EXPECT_TRUE(o.Validate().ok());
+}
+
+}  // namespace
+}  // namespace hullcast::recon

@@ -28,6 +28,8 @@ TEST(ReconOptions, DefaultsFromTheEmbeddedRoom) {
   EXPECT_EQ(o->assembler.expected_camera_ids[0], "cam00");
   // 1.5 frame periods at 25 Hz.
   EXPECT_EQ(o->assembler.deadline_ns, 60'000'000);
+  // ... as the cap of the adaptive deadline over the last 4 s of frames.
+  EXPECT_EQ(o->assembler.adaptive_window, 100u);
   // Latency policy (issue 6 item 7): a camera's view behind its later view is
   // not waited for (absent cameras only on request), ViewSets older than 25
   // frame periods are stale, and the sequencer's
@@ -47,11 +49,13 @@ TEST(ReconOptions, SectionKeysAreRead) {
   auto o = ReconOptions::FromConfig(WithRecon(
       "recon:\n  workers: 3\n  min_cameras: 6\n  deadline_ms: 45.5\n  max_frames_in_flight: 5\n"
       "  reorder_window: 4\n  max_wait_ms: 80\n  worker_queue: 3\n  push_hwm: 1\n  push_queue: 2\n  calibration: cal.yaml\n"
-      "  summary_interval_s: 0\n  epvh_parallel: false\n  absent_after_frames: 4\n  max_age_ms: 0\n"));
+      "  summary_interval_s: 0\n  epvh_parallel: false\n  absent_after_frames: 4\n  max_age_ms: 0\n"
+      "  adaptive_deadline: false\n"));
   ASSERT_TRUE(o.ok()) << o.status().ToString();
   EXPECT_EQ(o->workers, 3);
   EXPECT_EQ(o->assembler.min_cameras, 6u);
   EXPECT_EQ(o->assembler.deadline_ns, 45'500'000);
+  EXPECT_EQ(o->assembler.adaptive_window, 0u);
   EXPECT_EQ(o->assembler.max_frames_in_flight, 5u);
   EXPECT_EQ(o->sequencer.reorder_window, 4u);
   EXPECT_EQ(o->sequencer.max_wait_ns, 80'000'000);
