@@ -17,7 +17,8 @@ cv::Size StudioFrameSource::image_size(int) const {
 double StudioFrameSource::TimeOfFrame(int64_t frame) const { return studio_.TimeOfFrame(frame); }
 Status StudioFrameSource::RenderRgb(int64_t frame, int camera, cv::Mat* rgb) const {
   RenderedView view;
-  HC_RETURN_IF_ERROR(studio_.RenderView(frame, camera, &view));
+  // On the server's render threads, one view per thread: no nested parallel loop.
+  HC_RETURN_IF_ERROR(studio_.RenderView(frame, camera, &view, /*parallel=*/false));
   *rgb = view.rgb;
   return Status::Ok();
 }

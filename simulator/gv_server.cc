@@ -73,11 +73,18 @@ std::string Ipv4String(in_addr a) {
 // only instants no camera takes are rendered in vain.
 class ViewCache {
  public:
-  // One prefetch thread per camera, as many views as an instant has: they
-  // render one instant's views side by side (and a loaded host gives the
-  // renderer a share per runnable thread).
-  ViewCache(const GvFrameSource& source, bool prefetch) : source_(source), prefetch_(prefetch) {
-    for (int i = 0; prefetch_ && i < source_.num_cameras(); ++i) {
+  // `threads` render threads (0: one per core, at most one per camera), each
+  // rendering whole views on its own (no nested parallel loop): on a 2-core
+  // host, one render thread per camera (8) only multiplied the runnable
+  // threads that the device threads, which answer GVCP and send the frames,
+  // queue behind. `ahead`: instants rendered from each request on (the
+  // requested one and the ones after it), so a view is usually ready one or
+  // more periods before its trigger and a fill only converts and copies.
+  ViewCache(const GvFrameSource& source, bool prefetch, int threads, int ahead)
+      : source_(source), prefetch_(prefetch), ahead_(std::max(1, ahead)) {
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = std::min(threads, std::max(1, source_.num_cameras()));
+    for (int i = 0; prefetch_ && i < threads; ++i) {
       threads_.emplace_back([this] {
         pthread_setname_np(pthread_self(), "sim-prefetch");
         Loop();
@@ -125,7 +132,8 @@ class ViewCache {
     return s;
   }
 
-  // Renders every camera's view of `frame` ahead (the newest request wins).
+  // Renders every camera's view of `frame` and of the `ahead - 1` frames after
+  // it ahead of time (the newest request wins).
   void Request(int64_t frame) {
     if (!prefetch_) return;
     {
@@ -151,14 +159,17 @@ class ViewCache {
   struct Entry {
     std::vector<View> views;
   };
-  static constexpr size_t kKept = 6;  // frames kept: a slow camera may still want a recent one
+  // Frames kept: a slow camera may still want a recent one, and the frames
+  // rendered ahead must not evict the ones being served.
+  static constexpr size_t kKeptBehind = 4;
+  size_t kept() const { return kKeptBehind + static_cast<size_t>(ahead_); }
 
   Entry& EntryOf(int64_t frame) {
     auto it = cache_.find(frame);
     if (it == cache_.end()) {
       it = cache_.emplace(frame, Entry{std::vector<View>(static_cast<size_t>(source_.num_cameras()))}).first;
-      // Evict the oldest finished frames beyond kKept (never one being rendered).
-      while (cache_.size() > kKept) {
+      // Evict the oldest finished frames beyond kept() (never one being rendered).
+      while (cache_.size() > kept()) {
         auto oldest = cache_.begin();
         if (oldest->first == frame) break;
         bool busy = false;
@@ -178,12 +189,15 @@ class ViewCache {
       cv_.wait(lock, [&] {
         if (stop_) return true;
         if (requested_ < 0) return false;
-        Entry& e = EntryOf(requested_);
-        for (size_t c = 0; c < e.views.size(); ++c) {
-          if (e.views[c].state == kNone) {
-            camera = static_cast<int>(c);
-            frame = requested_;
-            return true;
+        // The earliest instant first: it is the one a trigger comes for next.
+        for (int64_t f = requested_; f < requested_ + ahead_; ++f) {
+          Entry& e = EntryOf(f);
+          for (size_t c = 0; c < e.views.size(); ++c) {
+            if (e.views[c].state == kNone) {
+              camera = static_cast<int>(c);
+              frame = f;
+              return true;
+            }
           }
         }
         return false;
@@ -204,6 +218,7 @@ class ViewCache {
 
   const GvFrameSource& source_;
   const bool prefetch_;
+  const int ahead_;
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;
@@ -593,6 +608,12 @@ Status ServeOptions::Validate(int num_cameras) const {
   if (!(trigger_clock_hz >= 0 && trigger_clock_hz <= 1000)) {
     return InvalidArgumentError("serve.trigger_clock_hz: " + std::to_string(trigger_clock_hz) + " is not in [0, 1000]");
   }
+  if (prefetch_threads < 0 || prefetch_threads > 64) {
+    return InvalidArgumentError("serve.prefetch_threads: " + std::to_string(prefetch_threads) + " is not in [0, 64]");
+  }
+  if (prefetch_ahead < 1 || prefetch_ahead > 8) {
+    return InvalidArgumentError("serve.prefetch_ahead: " + std::to_string(prefetch_ahead) + " is not in [1, 8]");
+  }
   if (packet_size < 576 || packet_size > 65000) {
     return InvalidArgumentError("serve.packet_size: " + std::to_string(packet_size) + " is not in [576, 65000]");
   }
@@ -635,7 +656,8 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
   if (serve.IsDefined() && !serve.IsNull()) {
     if (!serve.IsMap()) return InvalidArgumentError(where + ": expected a map");
     static const std::set<std::string> known = {"first_address", "serial_prefix", "pixel_format", "line0_rate_hz",
-                                                "trigger_poll_hz", "first_frame", "prefetch", "config_out", "packet_size",
+                                                "trigger_poll_hz", "first_frame", "prefetch", "prefetch_threads", "prefetch_ahead",
+                                                "config_out", "packet_size",
                                                 "trigger_log", "device", "trigger_clock_hz"};
     for (const auto& kv : serve) {
       const std::string key = kv.first.as<std::string>();
@@ -649,6 +671,8 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
         else if (key == "trigger_poll_hz") o.trigger_poll_hz = kv.second.as<double>();
         else if (key == "first_frame") o.first_frame = kv.second.as<int64_t>();
         else if (key == "prefetch") o.prefetch = kv.second.as<bool>();
+        else if (key == "prefetch_threads") o.prefetch_threads = kv.second.as<int>();
+        else if (key == "prefetch_ahead") o.prefetch_ahead = kv.second.as<int>();
         else if (key == "packet_size") o.packet_size = kv.second.as<int>();
         else if (key == "config_out") o.config_out = kv.second.as<std::string>();
         else if (key == "trigger_log") o.trigger_log = kv.second.as<std::string>();
@@ -838,7 +862,7 @@ Result<std::unique_ptr<GvServer>> GvServer::Start(const GvFrameSource& source, c
   impl->shared.record = impl->record.get();
   impl->trigger_clock = std::make_unique<TriggerClock>(options.trigger_clock_hz);
   impl->shared.trigger_clock = impl->trigger_clock.get();
-  impl->views = std::make_unique<ViewCache>(source, options.prefetch);
+  impl->views = std::make_unique<ViewCache>(source, options.prefetch, options.prefetch_threads, options.prefetch_ahead);
   impl->shared.views = impl->views.get();
   if (!options.trigger_log.empty()) HC_RETURN_IF_ERROR(impl->record->OpenLog(options.trigger_log));
 

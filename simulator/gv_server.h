@@ -130,6 +130,12 @@ struct ServeOptions {
   // works on the current one, so the device's thread (which also answers GVCP)
   // only converts and copies.
   bool prefetch = true;
+  // Render threads (0: one per core of this host, at most one per camera);
+  // each renders whole views on its own.
+  int prefetch_threads = 0;
+  // Instants rendered ahead from each prefetch request (the next trigger's and
+  // the ones after it), so that a view is usually ready before its trigger.
+  int prefetch_ahead = 2;
   FaultOptions faults;
   // Studio config written once the cameras are up (cameras[] = the served
   // devices, backend aravis); "" = none. It starts from base_config_yaml (the

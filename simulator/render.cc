@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <tbb/parallel_for.h>
 
@@ -116,7 +117,61 @@ struct Renderer::CameraData {
   // and its albedo index. Empty when over the pixel budget (computed per frame).
   std::vector<float> stage;     // 4 per pixel
   std::vector<uint8_t> material;
+  std::vector<uint16_t> light_cell;  // per pixel: LightCells cell of its shadow ray (lit stage points)
 };
+
+int LightCells::CellOf(const Eigen::Vector3f& u) {
+  const float ax = std::abs(u.x()), ay = std::abs(u.y()), az = std::abs(u.z());
+  const int a = ax >= ay && ax >= az ? 0 : (ay >= az ? 1 : 2);
+  const int face = 2 * a + (u[a] < 0 ? 1 : 0);
+  const float inv = 1.0f / std::abs(u[a]);
+  const auto cell = [](float f) { return std::clamp(static_cast<int>((f + 1.0f) * 0.5f * kRes), 0, kRes - 1); };
+  return (face * kRes + cell(u[(a + 1) % 3] * inv)) * kRes + cell(u[(a + 2) % 3] * inv);
+}
+
+namespace {
+
+// Marks the cells of every direction from the light that can meet the box.
+// Per face (axis a, sign): a box wholly behind the face's half-space is not
+// seen through it; one in front projects (centrally, from the light) inside
+// the bounding rectangle of its corners' projections (the image of a convex
+// set is the hull of its corners' images); one that straddles the plane
+// marks the whole face.
+void MarkBox(const Eigen::Vector3f& lo_in, const Eigen::Vector3f& hi_in, LightCells* cells) {
+  constexpr int R = LightCells::kRes;
+  const Eigen::Vector3f lo = lo_in - Eigen::Vector3f::Constant(1e-3f), hi = hi_in + Eigen::Vector3f::Constant(1e-3f);
+  for (int face = 0; face < 6; ++face) {
+    const int a = face / 2, b = (a + 1) % 3, c = (a + 2) % 3;
+    const float sign = face % 2 == 0 ? 1.0f : -1.0f;
+    float dmin = kInf, dmax = -kInf, s0 = kInf, s1 = -kInf, t0 = kInf, t1 = -kInf;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3f p((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
+      const Eigen::Vector3f u = p - kKeyLight;
+      const float d = sign * u[a];
+      dmin = std::min(dmin, d);
+      dmax = std::max(dmax, d);
+      if (d > 0) {
+        s0 = std::min(s0, u[b] / d);
+        s1 = std::max(s1, u[b] / d);
+        t0 = std::min(t0, u[c] / d);
+        t1 = std::max(t1, u[c] / d);
+      }
+    }
+    if (dmax <= 0) continue;
+    int i0 = 0, i1 = R - 1, j0 = 0, j1 = R - 1;
+    if (dmin > 1e-4f) {
+      const auto cell = [](float f) { return std::clamp(static_cast<int>(std::floor((f + 1.0f) * 0.5f * R)), 0, R - 1); };
+      i0 = cell(s0 - 2e-3f);
+      i1 = cell(s1 + 2e-3f);
+      j0 = cell(t0 - 2e-3f);
+      j1 = cell(t1 + 2e-3f);
+    }
+    for (int i = i0; i <= i1; ++i)
+      std::fill_n(cells->set.begin() + (face * R + i) * R + j0, j1 - j0 + 1, uint8_t{1});
+  }
+}
+
+}  // namespace
 
 FrameGeometry::~FrameGeometry() {
   if (scene) rtcReleaseScene(scene);
@@ -132,6 +187,19 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
   albedo_.reserve(rest.num_vertices() * 3);
   for (const Rgb8& c : rest.colors)
     for (int k = 0; k < 3; ++k) albedo_.push_back(c[k] / 255.0f);
+  {
+    face_group_.assign(rest.num_faces(), 0);
+    num_groups_ = 1;
+    const auto part = rest.int_attributes.find("part");
+    if (part != rest.int_attributes.end() && part->second.size() == rest.num_vertices()) {
+      std::map<int32_t, uint16_t> dense;
+      for (size_t f = 0; f < rest.num_faces(); ++f) {
+        const auto it = dense.emplace(part->second[rest.faces[f][0].value], static_cast<uint16_t>(dense.size())).first;
+        face_group_[f] = it->second;
+      }
+      num_groups_ = std::max<int>(1, static_cast<int>(dense.size()));
+    }
+  }
   for (const Camera& cam : cameras_) {
     auto d = std::make_unique<CameraData>();
     d->centre = cam.Center().cast<float>();
@@ -163,6 +231,7 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
       CameraData& d = *camera_data_[c];
       d.stage.resize(static_cast<size_t>(cam.width) * cam.height * 4);
       d.material.resize(static_cast<size_t>(cam.width) * cam.height);
+      d.light_cell.resize(static_cast<size_t>(cam.width) * cam.height);
       tbb::parallel_for(0, cam.height, [&](int y) {
         for (int x = 0; x < cam.width; ++x) {
           const size_t i = static_cast<size_t>(y) * cam.width + x;
@@ -189,6 +258,7 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
           d.stage[4 * i + 1] = so.y();
           d.stage[4 * i + 2] = so.z();
           d.stage[4 * i + 3] = std::max(0.0f, n.dot((kKeyLight - p).normalized()));
+          d.light_cell[i] = static_cast<uint16_t>(LightCells::CellOf(so - kKeyLight));
         }
       });
     }
@@ -218,7 +288,7 @@ std::shared_ptr<const FrameGeometry> Renderer::Build(int64_t index, PosedScene p
   frame->lo = Eigen::Vector3f::Constant(kInf);
   frame->hi = Eigen::Vector3f::Constant(-kInf);
   RTCScene rs = rtcNewScene(device_);
-  rtcSetSceneBuildQuality(rs, RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneBuildQuality(rs, RTC_BUILD_QUALITY_LOW);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(
       rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv));
@@ -236,6 +306,20 @@ std::shared_ptr<const FrameGeometry> Renderer::Build(int64_t index, PosedScene p
     for (int k = 0; k < 3; ++k) frame->normals[3 * v + k] = static_cast<float>(u[k]);
   }
   std::copy(indices_.begin(), indices_.end(), ib);
+  frame->group_lo.assign(num_groups_, Eigen::Vector3f::Constant(kInf));
+  frame->group_hi.assign(num_groups_, Eigen::Vector3f::Constant(-kInf));
+  for (size_t f = 0; f < nf; ++f) {
+    Eigen::Vector3f& glo = frame->group_lo[face_group_[f]];
+    Eigen::Vector3f& ghi = frame->group_hi[face_group_[f]];
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3f p(vb[3 * ib[3 * f + k]], vb[3 * ib[3 * f + k] + 1], vb[3 * ib[3 * f + k] + 2]);
+      glo = glo.cwiseMin(p);
+      ghi = ghi.cwiseMax(p);
+    }
+  }
+  for (int g = 0; g < num_groups_; ++g) {
+    if (frame->group_lo[g].x() <= frame->group_hi[g].x()) MarkBox(frame->group_lo[g], frame->group_hi[g], &frame->light_cells);
+  }
   rtcCommitGeometry(geom);
   rtcAttachGeometry(rs, geom);
   rtcReleaseGeometry(geom);
@@ -245,18 +329,18 @@ std::shared_ptr<const FrameGeometry> Renderer::Build(int64_t index, PosedScene p
   return frame;
 }
 
-void Renderer::ScreenRect(const FrameGeometry& frame, int camera, int rect[4]) const {
+void Renderer::ScreenRect(const Eigen::Vector3f& lo_f, const Eigen::Vector3f& hi_f, int camera, int rect[4]) const {
   const Camera& cam = cameras_[camera];
   rect[0] = 0;
   rect[1] = 0;
   rect[2] = cam.width;
   rect[3] = cam.height;
-  if (!(frame.lo.x() <= frame.hi.x())) {  // nothing to hit
+  if (!(lo_f.x() <= hi_f.x())) {  // nothing to hit
     rect[2] = rect[3] = 0;
     return;
   }
-  const Eigen::Vector3d lo = frame.lo.cast<double>() - Eigen::Vector3d::Constant(0.01);
-  const Eigen::Vector3d hi = frame.hi.cast<double>() + Eigen::Vector3d::Constant(0.01);
+  const Eigen::Vector3d lo = lo_f.cast<double>() - Eigen::Vector3d::Constant(0.01);
+  const Eigen::Vector3d hi = hi_f.cast<double>() + Eigen::Vector3d::Constant(0.01);
   // Pinhole: the box's projection lies inside its corners' bounding rectangle.
   // With distortion, sample the box surface densely and add a margin.
   const int steps = cam.distortion.IsZero() ? 1 : 6;
@@ -283,8 +367,23 @@ void Renderer::ScreenRect(const FrameGeometry& frame, int camera, int rect[4]) c
   rect[3] = std::min(cam.height, static_cast<int>(std::ceil(y1 + margin)) + 1);
 }
 
-void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1, const int rect[4],
-                          RenderedView* out) const {
+void Renderer::TileMask(const FrameGeometry& frame, int camera, std::vector<uint8_t>* tiles) const {
+  const Camera& cam = cameras_[camera];
+  const int tw = (cam.width + kTile - 1) / kTile, th = (cam.height + kTile - 1) / kTile;
+  tiles->assign(static_cast<size_t>(tw) * th, 0);
+  for (size_t g = 0; g < frame.group_lo.size(); ++g) {
+    int rect[4];
+    ScreenRect(frame.group_lo[g], frame.group_hi[g], camera, rect);
+    if (rect[2] <= rect[0] || rect[3] <= rect[1]) continue;
+    // Tile i covers pixels [4i, 4i + 4): it meets [r0, r2) for floor(r0/4) <= i < ceil(r2/4).
+    for (int ty = rect[1] / kTile; ty < (rect[3] + kTile - 1) / kTile; ++ty)
+      std::fill_n(tiles->begin() + static_cast<size_t>(ty) * tw + rect[0] / kTile,
+                  (rect[2] + kTile - 1) / kTile - rect[0] / kTile, uint8_t{1});
+  }
+}
+
+void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1,
+                          const std::vector<uint8_t>& tiles, RenderedView* out) const {
   const Camera& cam = cameras_[camera];
   const CameraData& cd = *camera_data_[camera];
   const int w = cam.width;
@@ -312,9 +411,11 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
   const float sphere_r2 = 0.25f * (frame.hi - frame.lo).squaredNorm() + 1e-4f;
   RTCIntersectContext ctx;
 
+  const int tw = (w + kTile - 1) / kTile;
+  const uint8_t* light_set = frame.light_cells.set.data();
   for (int ty = y0; ty < y1; ty += kTile) {
     for (int tx = 0; tx < w; tx += kTile) {
-      const bool in_rect = tx + kTile > rect[0] && tx < rect[2] && ty + kTile > rect[1] && ty < rect[3];
+      const bool in_rect = tiles[static_cast<size_t>(ty / kTile) * tw + tx / kTile] != 0;
       if (!shade && !in_rect) {
         for (int j = 0; j < kTile && ty + j < y1; ++j) {
           uint8_t* m = out->mask.ptr<uint8_t>(ty + j);
@@ -427,7 +528,10 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         lit_side[l] = true;
         const Eigen::Vector3f sd = kKeyLight - so;
         if (!actor) {
-          // Cheap reject first: the segment so → light misses the actors' bounding sphere.
+          // Cheapest reject first: no part's box lies in this direction from the light.
+          const int cell = cached ? cd.light_cell[static_cast<size_t>(y) * w + x] : LightCells::CellOf(so - kKeyLight);
+          if (!light_set[cell]) continue;
+          // Then: the segment so → light misses the actors' bounding sphere.
           const Eigen::Vector3f wc = sphere_c - so;
           const float along = std::clamp(wc.dot(sd) / sd.squaredNorm(), 0.0f, 1.0f);
           if ((wc - along * sd).squaredNorm() > sphere_r2) continue;
@@ -472,25 +576,29 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
   }
 }
 
-void Renderer::RenderView(const FrameGeometry& frame, int camera, bool shade, RenderedView* out) const {
+void Renderer::RenderView(const FrameGeometry& frame, int camera, bool shade, RenderedView* out, bool parallel) const {
   const Camera& cam = cameras_[camera];
   if (out->mask.rows != cam.height || out->mask.cols != cam.width || out->mask.type() != CV_8UC1)
     out->mask.create(cam.height, cam.width, CV_8UC1);
   if (shade && (out->rgb.rows != cam.height || out->rgb.cols != cam.width || out->rgb.type() != CV_8UC3))
     out->rgb.create(cam.height, cam.width, CV_8UC3);
-  int rect[4];
-  ScreenRect(frame, camera, rect);
+  std::vector<uint8_t> tiles;
+  TileMask(frame, camera, &tiles);
+  if (!parallel) {
+    RenderRows(frame, camera, shade, 0, cam.height, tiles, out);
+    return;
+  }
   const int blocks = (cam.height + 2 * kTile - 1) / (2 * kTile);
   tbb::parallel_for(0, blocks, [&](int b) {
     const int y0 = b * 2 * kTile;
-    RenderRows(frame, camera, shade, y0, std::min(cam.height, y0 + 2 * kTile), rect, out);
+    RenderRows(frame, camera, shade, y0, std::min(cam.height, y0 + 2 * kTile), tiles, out);
   });
 }
 
 void Renderer::RenderAll(const FrameGeometry& frame, bool shade, std::vector<RenderedView>* out) const {
   const int n = static_cast<int>(cameras_.size());
   out->resize(n);
-  std::vector<std::array<int, 4>> rects(n);
+  std::vector<std::vector<uint8_t>> tiles(n);
   int max_h = 0;
   for (int c = 0; c < n; ++c) {
     const Camera& cam = cameras_[c];
@@ -499,7 +607,7 @@ void Renderer::RenderAll(const FrameGeometry& frame, bool shade, std::vector<Ren
       v.mask.create(cam.height, cam.width, CV_8UC1);
     if (shade && (v.rgb.rows != cam.height || v.rgb.cols != cam.width || v.rgb.type() != CV_8UC3))
       v.rgb.create(cam.height, cam.width, CV_8UC3);
-    ScreenRect(frame, c, rects[c].data());
+    TileMask(frame, c, &tiles[c]);
     max_h = std::max(max_h, cam.height);
   }
   const int blocks = (max_h + 2 * kTile - 1) / (2 * kTile);
@@ -507,7 +615,7 @@ void Renderer::RenderAll(const FrameGeometry& frame, bool shade, std::vector<Ren
     const int c = job / blocks, y0 = (job % blocks) * 2 * kTile;
     const int h = cameras_[c].height;
     if (y0 >= h) return;
-    RenderRows(frame, c, shade, y0, std::min(h, y0 + 2 * kTile), rects[c].data(), &(*out)[c]);
+    RenderRows(frame, c, shade, y0, std::min(h, y0 + 2 * kTile), tiles[c], &(*out)[c]);
   });
 }
 

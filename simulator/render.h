@@ -19,12 +19,31 @@
 
 namespace hullcast::sim {
 
+// Which directions from the key light can reach an actor at one instant: a
+// cube map around the light (6 faces of kRes × kRes cells, central projection
+// per face), a cell set when the projection of some part's bounding box
+// overlaps it. A stage point's shadow ray runs along a fixed direction (the
+// stage is static), so its cell is precomputed, and a point whose cell is
+// clear cannot be shadowed: its shadow ray is not cast (the answer would be
+// "unoccluded"). Conservative by construction, so the image does not change.
+struct LightCells {
+  static constexpr int kRes = 64;
+  std::vector<uint8_t> set = std::vector<uint8_t>(6 * kRes * kRes, 0);
+  // The cell of direction `u` from the light (any non-zero vector).
+  static int CellOf(const Eigen::Vector3f& u);
+};
+
 // One posed instant ready for ray casting (immutable once built; shared by the
 // threads that render its views).
 struct FrameGeometry {
   RTCScene scene = nullptr;
   std::vector<float> normals;  // 3 per vertex, unit, area-weighted
   Eigen::Vector3f lo, hi;      // bounds of every actor and prop vertex
+  // Bounds of the triangles of each part (grouped by the "part" label of a
+  // triangle's first vertex; a triangle spanning parts widens its group's box):
+  // much tighter than lo/hi together, for culling primary and shadow rays.
+  std::vector<Eigen::Vector3f> group_lo, group_hi;
+  LightCells light_cells;
   PosedScene posed;
   int64_t index = 0;
   ~FrameGeometry();
@@ -37,7 +56,10 @@ class Renderer {
 
   std::shared_ptr<const FrameGeometry> Build(int64_t index, PosedScene posed) const;
   // shade = false: mask only (no shading, no shadow rays, rgb untouched).
-  void RenderView(const FrameGeometry& frame, int camera, bool shade, RenderedView* out) const;
+  // parallel = false renders on the calling thread only (a caller that runs
+  // one view per thread already: nested parallel loops on a 2-core host only
+  // add scheduling and idle spinning).
+  void RenderView(const FrameGeometry& frame, int camera, bool shade, RenderedView* out, bool parallel = true) const;
   // All cameras of one frame in one parallel loop.
   void RenderAll(const FrameGeometry& frame, bool shade, std::vector<RenderedView>* out) const;
 
@@ -47,9 +69,14 @@ class Renderer {
 
  private:
   struct CameraData;
-  void RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1, const int rect[4],
+  // `tiles`: per 4×4 tile (row-major, ceil(w/4) per row) 1 when a primary ray
+  // through it may hit an actor (TileMask).
+  void RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1, const std::vector<uint8_t>& tiles,
                   RenderedView* out) const;
-  void ScreenRect(const FrameGeometry& frame, int camera, int rect[4]) const;
+  // Pixel rectangle [x0, x1) × [y0, y1) that holds the projection of the box
+  // (the whole image when the box reaches behind the camera).
+  void ScreenRect(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, int camera, int rect[4]) const;
+  void TileMask(const FrameGeometry& frame, int camera, std::vector<uint8_t>* tiles) const;
 
   const Scene& scene_;
   std::vector<Camera> cameras_;
@@ -57,6 +84,8 @@ class Renderer {
   RTCDevice device_ = nullptr;
   std::vector<uint32_t> indices_;  // 3 per face of the truth mesh
   std::vector<float> albedo_;      // 3 per vertex, 0..1
+  std::vector<uint16_t> face_group_;  // per face: its group (FrameGeometry::group_lo)
+  int num_groups_ = 0;
   std::vector<std::unique_ptr<CameraData>> camera_data_;
 };
 

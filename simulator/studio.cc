@@ -131,11 +131,11 @@ Result<SimFrame> Studio::Render(int64_t index, bool images, bool truth) const {
   return out;
 }
 
-Status Studio::RenderView(int64_t index, int camera, RenderedView* out) const {
+Status Studio::RenderView(int64_t index, int camera, RenderedView* out, bool parallel) const {
   if (index < 0) return InvalidArgumentError("sim: frame index " + std::to_string(index) + " is negative");
   if (camera < 0 || camera >= num_cameras())
     return InvalidArgumentError("sim: camera " + std::to_string(camera) + " is not in 0.." + std::to_string(num_cameras() - 1));
-  impl_->renderer->RenderView(*impl_->Frame(index), camera, true, out);
+  impl_->renderer->RenderView(*impl_->Frame(index), camera, true, out, parallel);
   return Status::Ok();
 }
 

@@ -104,8 +104,10 @@ class Studio {
   Result<SimFrame> Render(int64_t index, bool images = true, bool truth = true) const;
   // One camera only (the GigE Vision server renders per camera on trigger).
   // Thread-safe; the posed scene of the last few frame indices is cached, so
-  // N cameras asking for the same index build it once.
-  Status RenderView(int64_t index, int camera, RenderedView* out) const;
+  // N cameras asking for the same index build it once. parallel = false keeps
+  // the work on the calling thread (for callers that render views side by
+  // side on threads of their own); the image is the same.
+  Status RenderView(int64_t index, int camera, RenderedView* out, bool parallel = true) const;
   // Mask only (no shading, no shadow rays): the fast path for silhouette tests.
   Status RenderMask(int64_t index, int camera, cv::Mat* mask) const;
 
