@@ -179,7 +179,14 @@ FrameGeometry::~FrameGeometry() {
 
 Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const SimOptions& options)
     : scene_(scene), cameras_(cameras), options_(options) {
-  device_ = rtcNewDevice(nullptr);
+  // The actors' BVH is rebuilt for every instant (skinned, ~20k triangles):
+  // Embree's Morton builder takes ~1.3 ms of one core for it where the default
+  // (binned SAH) takes ~6 ms, i.e. 3 % instead of 15 % of a core at 25 fps,
+  // and the traversal of the rendered views costs about the same (measured
+  // with tests/bench/sim). Hits do not depend on the builder: the images are
+  // bit-identical. threads=1: a build runs on the thread that needs it (the
+  // server's render threads are already one per core).
+  device_ = rtcNewDevice("tri_builder=morton,threads=1");
   const TriangleMesh& rest = scene.rest();
   indices_.reserve(rest.num_faces() * 3);
   for (const Triangle& f : rest.faces)
@@ -382,6 +389,52 @@ void Renderer::TileMask(const FrameGeometry& frame, int camera, std::vector<uint
   }
 }
 
+namespace {
+
+// A shaded 4×4 tile that no primary ray can hit an actor in, with the stage
+// precomputed: when no pixel of it can be in an actor's shadow either (its
+// light cell is clear), its pixels are the lit stage plus noise, computed here
+// with exactly the operations of the general path below (same image bit for
+// bit) but without setting up rays. False: some pixel needs a shadow ray;
+// nothing was written and the caller takes the general path.
+inline bool StageTileImpl(const float* stage, const uint8_t* material, const uint16_t* light_cell,
+                          const uint8_t* light_set, int w, int tx, int ty, int y1, float exposure, float sigma,
+                          uint64_t cam_key, const float* gauss, cv::Mat* mask, cv::Mat* rgb) {
+  const int x1 = std::min(w, tx + kTile), yy1 = std::min(y1, ty + kTile);
+  for (int y = ty; y < yy1; ++y) {
+    for (int x = tx; x < x1; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      if (stage[4 * i + 3] > 0 && light_set[light_cell[i]]) return false;
+    }
+  }
+  for (int y = ty; y < yy1; ++y) {
+    std::fill_n(mask->ptr<uint8_t>(y) + tx, x1 - tx, uint8_t{0});
+    uint8_t* px = rgb->ptr<uint8_t>(y) + 3 * tx;
+    for (int x = tx; x < x1; ++x, px += 3) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      const float* a = kAlbedo[material[i]].data();
+      float light = kAmbient;
+      const float key_factor = stage[4 * i + 3];
+      if (key_factor > 0) light += kKey * 1.0f * key_factor;  // lit side, unoccluded (vis = 1)
+      const float scale = light * exposure;
+      const uint64_t h = SplitMix(cam_key ^ (static_cast<uint64_t>(y) * 65536u + static_cast<uint64_t>(x)));
+      for (int c = 0; c < 3; ++c) {
+        const float val = a[c] * scale + sigma * gauss[(h >> (16 * c)) & 0xFFFF];
+        px[c] = static_cast<uint8_t>(std::clamp(val + 0.5f, 0.0f, 255.0f));
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool Renderer::StageTile(const CameraData& cd, const uint8_t* light_set, int w, int tx, int ty, int y1, float exposure,
+                         float sigma, uint64_t cam_key, RenderedView* out) const {
+  return StageTileImpl(cd.stage.data(), cd.material.data(), cd.light_cell.data(), light_set, w, tx, ty, y1, exposure,
+                       sigma, cam_key, GaussTable(), &out->mask, &out->rgb);
+}
+
 void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1,
                           const std::vector<uint8_t>& tiles, RenderedView* out) const {
   const Camera& cam = cameras_[camera];
@@ -423,6 +476,7 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         }
         continue;
       }
+      if (shade && !in_rect && cached && StageTile(cd, light_set, w, tx, ty, y1, exposure, sigma, cam_key, out)) continue;
       bool any_primary = false;
       // Outside the actors' screen rectangle with the stage precomputed, a
       // pixel needs no primary ray at all.

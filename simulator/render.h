@@ -77,6 +77,8 @@ class Renderer {
   // (the whole image when the box reaches behind the camera).
   void ScreenRect(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, int camera, int rect[4]) const;
   void TileMask(const FrameGeometry& frame, int camera, std::vector<uint8_t>* tiles) const;
+  bool StageTile(const CameraData& cd, const uint8_t* light_set, int w, int tx, int ty, int y1, float exposure,
+                 float sigma, uint64_t cam_key, RenderedView* out) const;
 
   const Scene& scene_;
   std::vector<Camera> cameras_;
