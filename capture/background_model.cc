@@ -228,16 +228,29 @@ void BackgroundModel::CompileRows(int y0, int y1) {
   const double b_floor2 = options_.min_chroma_spread * options_.min_chroma_spread;
   const double t2 = (channels_ == 3 ? options_.chroma_threshold * options_.chroma_threshold
                                     : options_.mono_threshold * options_.mono_threshold);
-  for (int y = y0; y < y1; ++y) {
-    for (int x = 0; x < width_; ++x) {
-      const size_t i = static_cast<size_t>(y) * width_ + x;
-      for (int ch = 0; ch < channels_; ++ch) {
-        // ≥ 1 so |E|² > 0: a black background pixel still detects what is brighter.
-        mean8_[ch * n + i] = static_cast<uint8_t>(std::clamp(std::lround(mean_[ch * n + i]), 1L, 255L));
-      }
-      threshold_[i] = static_cast<float>(t2 * std::max<double>(var_cd_[i], b_floor2));
+  // Rows [y0, y1) are contiguous in every plane: plain loops over one plane at a
+  // time, which the compiler vectorises (Adapt compiles the whole image every
+  // frame by default, 200 views/s in the room; a libm lround per pixel and
+  // channel was most of that).
+  const size_t i0 = static_cast<size_t>(y0) * width_, i1 = static_cast<size_t>(y1) * width_;
+  for (int ch = 0; ch < channels_; ++ch) {
+    const float* mean = mean_.data() + ch * n;
+    uint8_t* mean8 = mean8_.data() + ch * n;
+    for (size_t i = i0; i < i1; ++i) {
+      // clamp(lround(m), 1, 255), ≥ 1 so |E|² > 0: a black background pixel
+      // still detects what is brighter. Exactly: m below 0 (or NaN) gives 1 like
+      // lround's ≤ 0; for 0 ≤ m ≤ 256, m - trunc(m) is exact in float, and
+      // rounding half away from zero adds one at a fraction of 0.5 or more.
+      float m = mean[i];
+      m = m > 0.0f ? m : 0.0f;
+      m = m < 256.0f ? m : 256.0f;
+      int r = static_cast<int>(m);
+      r += (m - static_cast<float>(r)) >= 0.5f ? 1 : 0;
+      r = r < 1 ? 1 : (r > 255 ? 255 : r);
+      mean8[i] = static_cast<uint8_t>(r);
     }
   }
+  for (size_t i = i0; i < i1; ++i) threshold_[i] = static_cast<float>(t2 * std::max<double>(var_cd_[i], b_floor2));
 }
 
 void BackgroundModel::CompileKey() {

@@ -635,7 +635,6 @@ struct CaptureDaemon::Impl {
         Error(c, s);
         continue;
       }
-      if (options.background.adaptation_rate > 0) (void)c.model.Adapt(view, mask);
       v1::SilhouetteFrame msg;
       msg.set_schema_version(1);
       msg.set_camera_id(c.config.id);
@@ -672,15 +671,22 @@ struct CaptureDaemon::Impl {
         std::lock_guard<std::mutex> lock(pub_mu);
         s = transport::Send(pub, c.config.id, msg);
       }
-      std::lock_guard<std::mutex> lock(c.mu);
-      if (!s.ok()) {
-        ++c.health.errors;
-        c.health.last_error = s.ToString();
-        continue;
+      {
+        std::lock_guard<std::mutex> lock(c.mu);
+        if (!s.ok()) {
+          ++c.health.errors;
+          c.health.last_error = s.ToString();
+        } else {
+          c.dropped_since_publish = 0;
+          ++c.health.published;
+          c.publish_times.push_back(MonotonicNanos());
+        }
       }
-      c.dropped_since_publish = 0;
-      ++c.health.published;
-      c.publish_times.push_back(MonotonicNanos());
+      // The model follows slow lighting changes (it is used by this thread only,
+      // see above). After publishing: the update only matters for the next
+      // frame, and it is the costliest step of a view (a pass over every pixel),
+      // so the view goes out about a millisecond sooner.
+      if (options.background.adaptation_rate > 0) (void)c.model.Adapt(view, mask);
     }
     c.acquiring = false;
     c.device->Close();
