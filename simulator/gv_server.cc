@@ -1,6 +1,9 @@
 #include "simulator/gv_server.h"
 
 #include <pthread.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <arpa/inet.h>
 #include <ifaddrs.h>
@@ -80,13 +83,23 @@ class ViewCache {
   // queue behind. `ahead`: instants rendered from each request on (the
   // requested one and the ones after it), so a view is usually ready one or
   // more periods before its trigger and a fill only converts and copies.
-  ViewCache(const GvFrameSource& source, bool prefetch, int threads, int ahead)
+  //
+  // `nice`: the render threads' nice value (Linux: per thread). A real
+  // camera's sensor costs the hosts nothing; here the renders are the
+  // simulator's biggest load, and rendered ahead they have slack, so they
+  // yield to the threads on the latency path (the device threads that answer
+  // and send, and the room's other processes on this host). A view a fill needs
+  // before its render thread got to it is rendered by the device thread.
+  ViewCache(const GvFrameSource& source, bool prefetch, int threads, int ahead, int nice)
       : source_(source), prefetch_(prefetch), ahead_(std::max(1, ahead)) {
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     threads = std::min(threads, std::max(1, source_.num_cameras()));
     for (int i = 0; prefetch_ && i < threads; ++i) {
-      threads_.emplace_back([this] {
+      threads_.emplace_back([this, nice] {
         pthread_setname_np(pthread_self(), "sim-prefetch");
+        if (nice != 0 && setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), nice) != 0) {
+          L()->debug("render thread: setpriority({}) failed: {}", nice, std::strerror(errno));
+        }
         Loop();
       });
     }
@@ -114,11 +127,13 @@ class ViewCache {
         return v.status;
       }
       if (v.state == kNone) break;  // nobody renders it (or it was evicted meanwhile): this thread does
+      waits_ += waited ? 0 : 1;
       waited = true;
       cv_.wait(lock, [&] { return stop_ || EntryOf(frame).views[c].state != kRendering; });
     }
     if (stop_) return UnavailableError("view cache stopped");
     EntryOf(frame).views[c].state = kRendering;
+    ++rendered_by_caller_;
     lock.unlock();
     cv::Mat out;
     Status s = source_.RenderRgb(frame, camera, &out);
@@ -147,6 +162,12 @@ class ViewCache {
   uint64_t hits() {
     std::lock_guard<std::mutex> lock(mu_);
     return hits_;
+  }
+  // Views a fill found ready / had to wait for / had to render itself.
+  std::string Summary() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return std::to_string(hits_) + " ready, " + std::to_string(waits_) + " waited for, " +
+           std::to_string(rendered_by_caller_) + " rendered by the device thread";
   }
 
  private:
@@ -224,7 +245,7 @@ class ViewCache {
   bool stop_ = false;
   int64_t requested_ = -1;
   std::map<int64_t, Entry> cache_;
-  uint64_t hits_ = 0;
+  uint64_t hits_ = 0, waits_ = 0, rendered_by_caller_ = 0;
   std::vector<std::thread> threads_;
 };
 
@@ -611,6 +632,9 @@ Status ServeOptions::Validate(int num_cameras) const {
   if (prefetch_threads < 0 || prefetch_threads > 64) {
     return InvalidArgumentError("serve.prefetch_threads: " + std::to_string(prefetch_threads) + " is not in [0, 64]");
   }
+  if (prefetch_nice < 0 || prefetch_nice > 19) {
+    return InvalidArgumentError("serve.prefetch_nice: " + std::to_string(prefetch_nice) + " is not in [0, 19]");
+  }
   if (prefetch_ahead < 1 || prefetch_ahead > 8) {
     return InvalidArgumentError("serve.prefetch_ahead: " + std::to_string(prefetch_ahead) + " is not in [1, 8]");
   }
@@ -656,7 +680,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
   if (serve.IsDefined() && !serve.IsNull()) {
     if (!serve.IsMap()) return InvalidArgumentError(where + ": expected a map");
     static const std::set<std::string> known = {"first_address", "serial_prefix", "pixel_format", "line0_rate_hz",
-                                                "trigger_poll_hz", "first_frame", "prefetch", "prefetch_threads", "prefetch_ahead",
+                                                "trigger_poll_hz", "first_frame", "prefetch", "prefetch_threads", "prefetch_ahead", "prefetch_nice",
                                                 "config_out", "packet_size",
                                                 "trigger_log", "device", "trigger_clock_hz"};
     for (const auto& kv : serve) {
@@ -673,6 +697,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
         else if (key == "prefetch") o.prefetch = kv.second.as<bool>();
         else if (key == "prefetch_threads") o.prefetch_threads = kv.second.as<int>();
         else if (key == "prefetch_ahead") o.prefetch_ahead = kv.second.as<int>();
+        else if (key == "prefetch_nice") o.prefetch_nice = kv.second.as<int>();
         else if (key == "packet_size") o.packet_size = kv.second.as<int>();
         else if (key == "config_out") o.config_out = kv.second.as<std::string>();
         else if (key == "trigger_log") o.trigger_log = kv.second.as<std::string>();
@@ -789,6 +814,7 @@ struct GvServer::Impl {
   bool stop = false;
   std::atomic<int64_t> pulses{0};
   std::thread sync;
+  bool stopped = false;
 
   void SyncLoop();
 };
@@ -862,7 +888,8 @@ Result<std::unique_ptr<GvServer>> GvServer::Start(const GvFrameSource& source, c
   impl->shared.record = impl->record.get();
   impl->trigger_clock = std::make_unique<TriggerClock>(options.trigger_clock_hz);
   impl->shared.trigger_clock = impl->trigger_clock.get();
-  impl->views = std::make_unique<ViewCache>(source, options.prefetch, options.prefetch_threads, options.prefetch_ahead);
+  impl->views = std::make_unique<ViewCache>(source, options.prefetch, options.prefetch_threads, options.prefetch_ahead,
+                                             options.prefetch_nice);
   impl->shared.views = impl->views.get();
   if (!options.trigger_log.empty()) HC_RETURN_IF_ERROR(impl->record->OpenLog(options.trigger_log));
 
@@ -934,6 +961,10 @@ void GvServer::Stop() {
   impl_->cv.notify_all();
   if (impl_->sync.joinable()) impl_->sync.join();
   for (auto& c : impl_->cameras) c->Destroy(nullptr);
+  if (!impl_->stopped) {
+    impl_->stopped = true;
+    L()->info("served views: {}", impl_->views->Summary());
+  }
 }
 
 int GvServer::num_cameras() const { return static_cast<int>(impl_->specs.size()); }

@@ -135,7 +135,10 @@ struct ServeOptions {
   int prefetch_threads = 0;
   // Instants rendered ahead from each prefetch request (the next trigger's and
   // the ones after it), so that a view is usually ready before its trigger.
-  int prefetch_ahead = 2;
+  int prefetch_ahead = 3;
+  // Nice value of the render threads (0..19): rendered ahead they have slack,
+  // so they yield to the device threads and the room's latency path.
+  int prefetch_nice = 10;
   FaultOptions faults;
   // Studio config written once the cameras are up (cameras[] = the served
   // devices, backend aravis); "" = none. It starts from base_config_yaml (the
