@@ -84,12 +84,9 @@ class ViewCache {
   // requested one and the ones after it), so a view is usually ready one or
   // more periods before its trigger and a fill only converts and copies.
   //
-  // `nice`: the render threads' nice value (Linux: per thread). A real
-  // camera's sensor costs the hosts nothing; here the renders are the
-  // simulator's biggest load, and rendered ahead they have slack, so they
-  // yield to the threads on the latency path (the device threads that answer
-  // and send, and the room's other processes on this host). A view a fill needs
-  // before its render thread got to it is rendered by the device thread.
+  // `nice`: the render threads' nice value (Linux: per thread; see
+  // ServeOptions::prefetch_nice). A view a fill needs before a render thread
+  // got to it is rendered by the device thread.
   ViewCache(const GvFrameSource& source, bool prefetch, int threads, int ahead, int nice)
       : source_(source), prefetch_(prefetch), ahead_(std::max(1, ahead)) {
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

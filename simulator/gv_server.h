@@ -136,9 +136,13 @@ struct ServeOptions {
   // Instants rendered ahead from each prefetch request (the next trigger's and
   // the ones after it), so that a view is usually ready before its trigger.
   int prefetch_ahead = 3;
-  // Nice value of the render threads (0..19): rendered ahead they have slack,
-  // so they yield to the device threads and the room's latency path.
-  int prefetch_nice = 10;
+  // Nice value of the render threads (0..19). 0 by default: measured in the
+  // latency bench's room on this 2-core host, nice 10 starved them behind
+  // the room's other processes, so the views were not ready at their trigger
+  // and the device threads rendered them (1659 of 2143) on the latency path.
+  // The renders are work the room must do anyway; a lower priority only
+  // moves it later. For hosts with spare cores.
+  int prefetch_nice = 0;
   FaultOptions faults;
   // Studio config written once the cameras are up (cameras[] = the served
   // devices, backend aravis); "" = none. It starts from base_config_yaml (the
