@@ -116,6 +116,51 @@ TEST(RenderTest, PacketPathMatchesSingleRayBaseline) {
   }
 }
 
+// The culling of primary rays (per-part screen rectangles), of stage shadow
+// rays (light-space cells of the part boxes) and the direct path of stage-only
+// tiles must not change the image: every camera of a two-actor room, at
+// instants where the actors' shadows fall on the floor and the backdrop, against
+// the single-ray baseline that casts every primary and shadow ray. The serial
+// path (the GigE Vision server's render threads) gives the same bytes as the
+// parallel one.
+TEST(RenderTest, CulledRaysKeepTheImageOfEveryCamera) {
+  SimOptions o;
+  o.motion = "handshake";
+  o.seed = 7;
+  o.width = 160;
+  o.height = 120;
+  o.noise_sigma = 0;
+  auto scene = Scene::Create(o);
+  ASSERT_TRUE(scene.ok());
+  auto studio = Make(o);
+  Renderer r(**scene, studio->cameras(), o);
+  SimOptions no_shadow = o;
+  no_shadow.shadow_strength = 0;
+  Renderer plain(**scene, studio->cameras(), no_shadow);
+  int shadowed_views = 0;
+  for (const double t : {0.0, 1.6, 3.1}) {
+    auto frame = r.Build(static_cast<int64_t>(t * o.frame_rate), (*scene)->Pose(t));
+    for (int c = 0; c < studio->num_cameras(); ++c) {
+      RenderedView fast, serial, slow, unshadowed;
+      r.RenderView(*frame, c, true, &fast);
+      r.RenderView(*frame, c, true, &serial, /*parallel=*/false);
+      r.RenderViewSingleRay(*frame, c, &slow);
+      EXPECT_EQ(cv::norm(fast.mask, slow.mask, cv::NORM_L1), 0) << "camera " << c << " t " << t;
+      EXPECT_LE(cv::norm(fast.rgb, slow.rgb, cv::NORM_INF), 1) << "camera " << c << " t " << t;
+      EXPECT_EQ(cv::norm(fast.rgb, serial.rgb, cv::NORM_INF), 0);
+      EXPECT_EQ(cv::norm(fast.mask, serial.mask, cv::NORM_INF), 0);
+      // The test is only worth something where shadows are in the picture:
+      // stage pixels darker than the lit stage by the shadow's share.
+      plain.RenderView(*frame, c, true, &unshadowed);
+      cv::Mat diff;
+      cv::absdiff(fast.rgb, unshadowed.rgb, diff);
+      const cv::Mat dark = diff.reshape(1) > 20;
+      shadowed_views += cv::countNonZero(dark) > 50 ? 1 : 0;
+    }
+  }
+  EXPECT_GE(shadowed_views, 6);
+}
+
 TEST(RenderTest, NoiseShadowsAndFlicker) {
   SimOptions o;
   o.num_cameras = 1;
