@@ -16,6 +16,7 @@
 //
 // Usage: sim_gv_paced_bench [--device hullcast|aravis] [--seconds S]
 //                           [--width W --height H] [--pixel-format F]
+//                           [--prefetch-threads N] [--prefetch-ahead N]
 // Loopback addresses 127.0.0.58-65 (the other benches: 40-47 latency, 50-57 serve).
 #include <pthread.h>
 #include <time.h>
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   std::string device = "hullcast", pixel_format = "RGB8";
   int width = 320, height = 240;
   double seconds = 10;
+  int prefetch_threads = 0, prefetch_ahead = ServeOptions{}.prefetch_ahead;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--device") device = v;
@@ -106,6 +108,8 @@ int main(int argc, char** argv) {
     else if (k == "--width") width = std::atoi(v.c_str());
     else if (k == "--height") height = std::atoi(v.c_str());
     else if (k == "--pixel-format") pixel_format = v;
+    else if (k == "--prefetch-threads") prefetch_threads = std::atoi(v.c_str());
+    else if (k == "--prefetch-ahead") prefetch_ahead = std::atoi(v.c_str());
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;
@@ -152,6 +156,8 @@ int main(int argc, char** argv) {
   options.trigger_clock_hz = 25.0;  // as FromConfig sets it for the studio room
   options.line0_rate_hz = 0;
   options.pixel_format = pixel_format;
+  options.prefetch_threads = prefetch_threads;
+  options.prefetch_ahead = prefetch_ahead;
   auto server = GvServer::Start(source, options);
   if (!server.ok()) {
     std::fprintf(stderr, "%s\n", server.status().ToString().c_str());
