@@ -102,7 +102,7 @@ struct Args {
   int first_address = 40;  // 127.0.0.<first_address + i>
   double timeout_s = 180;
   std::string hullcast;  // executable; default: this build's app/hullcast
-  std::string device = "aravis";  // sim.serve.device: aravis | hullcast (simulator/gv_device.h)
+  std::string device = "hullcast";  // sim.serve.device, the studio's default (ServeOptions::device); or aravis
   std::string source = "cameras";  // cameras (the whole room) | replay (the bench publishes the views)
   std::vector<std::string> recon;  // extra recon: keys, "key=value"
   int replay_distinct = 100;       // distinct rendered frames the replay cycles through
