@@ -10,6 +10,7 @@
 #include <netinet/in.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstring>
@@ -87,10 +88,19 @@ class ViewCache {
   // `nice`: the render threads' nice value (Linux: per thread; see
   // ServeOptions::prefetch_nice). A view a fill needs before a render thread
   // got to it is rendered by the device thread.
-  ViewCache(const GvFrameSource& source, bool prefetch, int threads, int ahead, int nice)
-      : source_(source), prefetch_(prefetch), ahead_(std::max(1, ahead)) {
+  //
+  // `prerender_count` > 0: the views of scene frames [prerender_first,
+  // prerender_first + prerender_count) are all rendered here, before any
+  // camera is served, and kept for the whole serve (ServeOptions::
+  // prerender_frames): the cameras then play a rendered take, as a camera
+  // stand-in that reads frames from disk would, and the renderer's CPU leaves
+  // the host while the room runs. Later frames are rendered as above.
+  ViewCache(const GvFrameSource& source, bool prefetch, int threads, int ahead, int nice, int64_t prerender_first,
+            int prerender_count)
+      : source_(source), prefetch_(prefetch), ahead_(std::max(1, ahead)), pinned_first_(prerender_first) {
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     threads = std::min(threads, std::max(1, source_.num_cameras()));
+    if (prerender_count > 0) Prerender(prerender_count, threads);
     for (int i = 0; prefetch_ && i < threads; ++i) {
       threads_.emplace_back([this, nice] {
         pthread_setname_np(pthread_self(), "sim-prefetch");
@@ -114,6 +124,11 @@ class ViewCache {
   // being rendered (waits for it), or rendered now by the caller.
   Status Get(int64_t frame, int camera, cv::Mat* rgb) {
     const auto c = static_cast<size_t>(camera);
+    if (const cv::Mat* pinned = Pinned(frame, camera)) {  // read-only after construction: no lock
+      pinned_hits_.fetch_add(1, std::memory_order_relaxed);
+      *rgb = *pinned;
+      return Status::Ok();
+    }
     std::unique_lock<std::mutex> lock(mu_);
     bool waited = false;
     while (!stop_) {
@@ -163,8 +178,9 @@ class ViewCache {
   // Views a fill found ready / had to wait for / had to render itself.
   std::string Summary() {
     std::lock_guard<std::mutex> lock(mu_);
-    return std::to_string(hits_) + " ready, " + std::to_string(waits_) + " waited for, " +
-           std::to_string(rendered_by_caller_) + " rendered by the device thread";
+    return std::to_string(pinned_hits_.load()) + " pre-rendered, " + std::to_string(hits_) + " ready, " +
+           std::to_string(waits_) + " waited for, " + std::to_string(rendered_by_caller_) +
+           " rendered by the device thread";
   }
 
  private:
@@ -209,6 +225,7 @@ class ViewCache {
         if (requested_ < 0) return false;
         // The earliest instant first: it is the one a trigger comes for next.
         for (int64_t f = requested_; f < requested_ + ahead_; ++f) {
+          if (Pinned(f, 0) != nullptr) continue;  // pre-rendered
           Entry& e = EntryOf(f);
           for (size_t c = 0; c < e.views.size(); ++c) {
             if (e.views[c].state == kNone) {
@@ -234,9 +251,49 @@ class ViewCache {
     }
   }
 
+  // The pre-rendered view of (frame, camera), or null. A view whose render
+  // failed is not kept: Get() renders it again and reports its status.
+  const cv::Mat* Pinned(int64_t frame, int camera) const {
+    const int64_t cams = source_.num_cameras();
+    const int64_t i = (frame - pinned_first_) * cams + camera;
+    if (frame < pinned_first_ || i < 0 || i >= static_cast<int64_t>(pinned_.size())) return nullptr;
+    const cv::Mat& m = pinned_[static_cast<size_t>(i)];
+    return m.empty() ? nullptr : &m;
+  }
+
+  void Prerender(int count, int threads) {
+    const int cams = source_.num_cameras();
+    const int64_t total = static_cast<int64_t>(count) * cams;
+    pinned_.assign(static_cast<size_t>(total), cv::Mat());
+    Stopwatch watch;
+    std::atomic<int64_t> next{0};
+    std::atomic<int64_t> failed{0};
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) {
+      pool.emplace_back([&] {
+        for (int64_t i = next++; i < total; i = next++) {
+          cv::Mat out;
+          if (source_.RenderRgb(pinned_first_ + i / cams, static_cast<int>(i % cams), &out).ok()) {
+            pinned_[static_cast<size_t>(i)] = out;
+          } else {
+            ++failed;
+          }
+        }
+      });
+    }
+    for (auto& t : pool) t.join();
+    size_t bytes = 0;
+    for (const cv::Mat& m : pinned_) bytes += m.total() * m.elemSize();
+    L()->info("pre-rendered {} frames x {} cameras in {:.1f} s on {} threads ({} MB kept, {} renders failed)", count,
+              cams, watch.ElapsedMs() * 1e-3, threads, bytes >> 20, failed.load());
+  }
+
   const GvFrameSource& source_;
   const bool prefetch_;
   const int ahead_;
+  const int64_t pinned_first_;
+  std::vector<cv::Mat> pinned_;  // (frame - pinned_first_) * cameras + camera; fixed after construction
+  std::atomic<uint64_t> pinned_hits_{0};
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;
@@ -632,6 +689,10 @@ Status ServeOptions::Validate(int num_cameras) const {
   if (prefetch_nice < 0 || prefetch_nice > 19) {
     return InvalidArgumentError("serve.prefetch_nice: " + std::to_string(prefetch_nice) + " is not in [0, 19]");
   }
+  if (prerender_frames < 0 || prerender_frames > 100000) {
+    return InvalidArgumentError("serve.prerender_frames: " + std::to_string(prerender_frames) +
+                                " is not in [0, 100000]");
+  }
   if (prefetch_ahead < 1 || prefetch_ahead > 8) {
     return InvalidArgumentError("serve.prefetch_ahead: " + std::to_string(prefetch_ahead) + " is not in [1, 8]");
   }
@@ -678,6 +739,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
     if (!serve.IsMap()) return InvalidArgumentError(where + ": expected a map");
     static const std::set<std::string> known = {"first_address", "serial_prefix", "pixel_format", "line0_rate_hz",
                                                 "trigger_poll_hz", "first_frame", "prefetch", "prefetch_threads", "prefetch_ahead", "prefetch_nice",
+                                                "prerender_frames",
                                                 "config_out", "packet_size",
                                                 "trigger_log", "device", "trigger_clock_hz"};
     for (const auto& kv : serve) {
@@ -695,6 +757,7 @@ Result<ServeOptions> ServeOptions::FromConfig(const StudioConfig& config) {
         else if (key == "prefetch_threads") o.prefetch_threads = kv.second.as<int>();
         else if (key == "prefetch_ahead") o.prefetch_ahead = kv.second.as<int>();
         else if (key == "prefetch_nice") o.prefetch_nice = kv.second.as<int>();
+        else if (key == "prerender_frames") o.prerender_frames = kv.second.as<int>();
         else if (key == "packet_size") o.packet_size = kv.second.as<int>();
         else if (key == "config_out") o.config_out = kv.second.as<std::string>();
         else if (key == "trigger_log") o.trigger_log = kv.second.as<std::string>();
@@ -886,7 +949,7 @@ Result<std::unique_ptr<GvServer>> GvServer::Start(const GvFrameSource& source, c
   impl->trigger_clock = std::make_unique<TriggerClock>(options.trigger_clock_hz);
   impl->shared.trigger_clock = impl->trigger_clock.get();
   impl->views = std::make_unique<ViewCache>(source, options.prefetch, options.prefetch_threads, options.prefetch_ahead,
-                                             options.prefetch_nice);
+                                             options.prefetch_nice, options.first_frame, options.prerender_frames);
   impl->shared.views = impl->views.get();
   if (!options.trigger_log.empty()) HC_RETURN_IF_ERROR(impl->record->OpenLog(options.trigger_log));
 

@@ -143,6 +143,12 @@ struct ServeOptions {
   // The renders are work the room must do anyway; a lower priority only
   // moves it later. For hosts with spare cores.
   int prefetch_nice = 0;
+  // Scene frames (from first_frame on) whose views are all rendered before
+  // the cameras come up and kept for the serve (0 = none; memory: frames ×
+  // cameras × width × height × 3 bytes). For measuring the room rather than
+  // the simulator: real cameras expose on their own hardware, while these
+  // render on the host's cores. Later frames are rendered as the serve goes.
+  int prerender_frames = 0;
   FaultOptions faults;
   // Studio config written once the cameras are up (cameras[] = the served
   // devices, backend aravis); "" = none. It starts from base_config_yaml (the

@@ -49,6 +49,7 @@
 //                      [--without-track] [--port-base P] [--first-address A]
 //                      [--timeout S] [--hullcast PATH] [--device aravis|hullcast]
 //                      [--source cameras|replay] [--recon KEY=VALUE]... [--nice N]
+//                      [--prerender FRAMES]
 #include <signal.h>
 #include <time.h>
 #include <sys/resource.h>
@@ -103,6 +104,10 @@ struct Args {
   double timeout_s = 180;
   std::string hullcast;  // executable; default: this build's app/hullcast
   std::string device = "hullcast";  // sim.serve.device, the studio's default (ServeOptions::device); or aravis
+  // Scene frames the simulated cameras render before the room starts
+  // (sim.serve.prerender_frames): the room measured without the renderer's
+  // CPU, which real cameras do not put on the host. 0: rendered live.
+  int prerender = 0;
   std::string source = "cameras";  // cameras (the whole room) | replay (the bench publishes the views)
   std::vector<std::string> recon;  // extra recon: keys, "key=value"
   int replay_distinct = 100;       // distinct rendered frames the replay cycles through
@@ -132,6 +137,7 @@ bool ParseArgs(int argc, char** argv, Args* a) {
     else if (k == "--hullcast") ok = next(&a->hullcast);
     else if (k == "--device") ok = next(&a->device);
     else if (k == "--nice") ok = next(&a->nice);
+    else if (k == "--prerender") ok = next(&a->prerender) && a->prerender >= 0;
     else if (k == "--source") ok = next(&a->source) && (a->source == "cameras" || a->source == "replay");
     else if (k == "--recon") {
       std::string kv;
@@ -166,7 +172,8 @@ std::string RoomYaml(const Args& a, const fs::path& dir) {
       << ", serial: " << serial << "}\n";
   }
   y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: " << a.width << ", height: " << a.height
-    << ", frame_rate: 25, empty_frames: 50, serve: {device: " << a.device << ", trigger_log: '"
+    << ", frame_rate: 25, empty_frames: 50, serve: {device: " << a.device
+    << ", prerender_frames: " << a.prerender << ", trigger_log: '"
     << (dir / "triggers.jsonl").string() << "'}}\n";
   // frame_id_origin wall: room frame n is triggered at wall time n * 40 ms.
   y << "capture: {learn_frames: 20, frame_id_origin: wall, background_dir: '" << (dir / "backgrounds").string()
@@ -472,10 +479,14 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("latency bench: 8 cameras %dx%d at 25 fps, %d measured mesh frames after %d warm-up; track %s; "
-              "source %s%s\n",
+              "source %s%s%s\n",
               a.width, a.height, a.frames, a.warmup, a.track ? "on" : "off",
               replay ? "replay (the bench publishes the views; no sim, no capture)" : "cameras, GigE Vision device ",
-              replay ? "" : a.device.c_str());
+              replay ? "" : a.device.c_str(),
+              replay ? ""
+              : a.prerender > 0 ? (", views of the first " + std::to_string(a.prerender) +
+                                   " scene frames pre-rendered (the renderer off the host while measured)").c_str()
+                                : ", views rendered live on this host");
   std::printf("  config %s, studio log %s\n  load average before: %s; nice %d%s\n", config.c_str(), log.c_str(),
               LoadAverage().c_str(), a.nice, a.nice < 0 ? " (room ahead of the other engineers' jobs)" : "");
   std::fflush(stdout);
