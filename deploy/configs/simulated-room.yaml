@@ -34,8 +34,12 @@ sim:
   seed: 1
   num_cameras: 8
   layout: ring
-  width: 640
-  height: 480
+  # 320x240: on a 2-core host the eight simulated cameras, their renderer and
+  # the room share the cores; at 640x480 the cameras delivered about 10 of
+  # 25 fps and every mesh frame lacked views (4x the pixels to render and to
+  # subtract). Real or bigger rooms set their own size.
+  width: 320
+  height: 240
   frame_rate: 25
   # The first 50 frames show the empty stage, as a real room records before the
   # performers walk in: the capture daemon learns its background from them.
