@@ -99,6 +99,33 @@ TEST_F(GvServeTest, RegionIsCutFromTheRender) {
   EXPECT_EQ(cv::norm(got, full(cv::Rect(0, 0, 160, 100)), cv::NORM_INF), 0.0);
 }
 
+// sim.serve.prerender_frames: the take rendered before the serve shows the
+// same (scene frame, camera) as a live render would, from first_frame on, and
+// frames past the take are rendered live.
+TEST_F(GvServeTest, PrerenderedTakeShowsTheSameFramesAsLiveRendering) {
+  ServeOptions options;
+  options.first_frame = 5;
+  options.prerender_frames = 3;
+  auto server = Serve(2, options);
+  ASSERT_NE(server, nullptr);
+  auto client = GvClient::Open("127.0.0.61", GvClient::Config{});  // the second camera: the take's camera index
+  ASSERT_TRUE(client.ok()) << client.status().ToString();
+  for (int i = 0; i < 6; ++i) {  // 3 pre-rendered, 3 rendered live
+    auto r = (*client)->TriggerAndPop(3000);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    ASSERT_EQ(r->status, ARV_BUFFER_STATUS_SUCCESS);
+    auto entry = server->record().FindByFrameId(1, r->frame_id);
+    ASSERT_TRUE(entry.has_value()) << "frame id " << r->frame_id << " not in the trigger record";
+    EXPECT_EQ(entry->scene_frame, 5 + i);
+    auto code = Decode(*r);
+    ASSERT_TRUE(code.ok()) << code.status().ToString();
+    EXPECT_EQ(code->frame, entry->scene_frame);
+    EXPECT_EQ(code->camera, 1);
+  }
+  options.prerender_frames = -1;
+  EXPECT_THAT(options.Validate().message(), ::testing::HasSubstr("prerender_frames"));
+}
+
 // Line0: the studio's sync pulses trigger both cameras; a pulse index is the
 // same scene frame on every camera, and both expose within one trigger-grid
 // period of each other.
