@@ -219,7 +219,7 @@ int main(int argc, char** argv) {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &p0);
   const int64_t w0 = MonotonicNanos();
   measuring = true;
-  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));  // the measured window: a bench, not a test
   measuring = false;
   const double window_s = (MonotonicNanos() - w0) * 1e-9;
   const auto cpu1 = ThreadCpu();
