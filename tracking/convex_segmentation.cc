@@ -10,6 +10,8 @@
 
 #include <time.h>
 
+#include <tbb/task_group.h>
+
 #include "core/clock.h"
 #include "tracking/eccentricity.h"
 #include "tracking/mesh_graph.h"
@@ -156,8 +158,15 @@ class SurfaceDistanceGrid {
     std::vector<uint32_t>& nearest = *nearest_;
     if (nearest[i] == kUnknown) {
       const Eigen::Vector3d centre = lo_ + cell_ * Eigen::Vector3d(c[0] + 0.5, c[1] + 0.5, c[2] + 0.5);
+      // A search bounded by the distance that decides "near" is several
+      // times cheaper than an open one (the kd-tree prunes every cell past
+      // the bound) and finds the same vertex when one is that close; only a
+      // centre beyond it needs the open search, for its nearest vertex's side.
+      const double bound = limit_ + radius_;
       double d2 = 0.0;
-      nearest[i] = index_.Nearest(centre, &d2);
+      uint32_t u = index_.NearestWithin(centre, bound * bound, &d2);
+      if (u == kUnknown) u = index_.Nearest(centre, &d2);
+      nearest[i] = u;
       (*distance_)[i] = static_cast<float>(std::sqrt(d2));
     }
     const double dc = (*distance_)[i];
@@ -488,7 +497,25 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
     return result;
   }
-  const TopologyReport topo = AnalyzeTopology(clean);
+  // The topology report only feeds warnings: it is computed on a second
+  // thread while the first one remeshes (both only read `clean`).
+  TopologyReport topo;
+  tbb::task_group topology_task;
+  topology_task.run([&] { topo = AnalyzeTopology(clean); });
+  StageTimer watch;
+  RemeshOptions simplify = options.remesh;
+  simplify.target_edge_length = options.target_edge_length;
+  if (simplify.target_edge_length <= 0.0) {
+    // Near-equilateral triangles, F ≈ 2V: area ≈ 2V · (√3/4) l².
+    const double area = clean.SurfaceArea();
+    simplify.target_edge_length =
+        std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(options.target_vertices)));
+  }
+  Result<SimplifiedMesh> remeshed = InvalidArgumentError("not remeshed");
+  if (simplify.target_edge_length > 0.0 && std::isfinite(simplify.target_edge_length)) {
+    remeshed = RemeshToEdgeLength(clean, simplify);
+  }
+  topology_task.wait();
   summary.components = topo.components;
   if (topo.boundary_edges > 0) {
     summary.warnings.push_back("mesh is not closed (" + std::to_string(topo.boundary_edges) +
@@ -505,22 +532,13 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
                                " connected components (several objects); each is segmented separately");
   }
 
-  // 1. Simplification (§2.5.1).
-  StageTimer watch;
-  RemeshOptions simplify = options.remesh;
-  simplify.target_edge_length = options.target_edge_length;
-  if (simplify.target_edge_length <= 0.0) {
-    // Near-equilateral triangles, F ≈ 2V: area ≈ 2V · (√3/4) l².
-    const double area = clean.SurfaceArea();
-    simplify.target_edge_length =
-        std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(options.target_vertices)));
-  }
+  // 1. Simplification (§2.5.1), started above.
   if (!(simplify.target_edge_length > 0.0) || !std::isfinite(simplify.target_edge_length)) {
     summary.warnings.push_back("mesh has zero surface area: nothing to segment");
     total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
     return result;
   }
-  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, RemeshToEdgeLength(clean, simplify));
+  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, std::move(remeshed));
   TriangleMesh& mesh = simplified.mesh;
   summary.simplified_vertices = mesh.num_vertices();
   summary.simplified_faces = mesh.num_faces();
@@ -541,8 +559,15 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
 
   // 2. Interior points (§2.4.1).
   watch.Reset();
-  HC_ASSIGN_OR_RETURN(RayScene scene, RayScene::Build(mesh.positions, mesh.faces));
+  // The BVH is built on a second thread while this one builds the vertex
+  // graph and the surface kd-tree (all three only read the mesh).
+  Result<RayScene> built = InternalError("embree: scene not built");
+  tbb::task_group scene_task;
+  scene_task.run([&] { built = RayScene::Build(mesh.positions, mesh.faces); });
   const VertexGraph vgraph = BuildVertexGraph(mesh);
+  const PointIndex surface_index(mesh.positions);
+  scene_task.wait();
+  HC_ASSIGN_OR_RETURN(RayScene scene, std::move(built));
   const InteriorPoints interior = ComputeInteriorPoints(mesh, vgraph, scene, options.interior);
   if (interior.misses * 10 > mesh.num_vertices()) {
     summary.warnings.push_back(std::to_string(interior.misses) + " of " + std::to_string(mesh.num_vertices()) +
@@ -552,7 +577,6 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
 
   // 3. Medial graph and surface rings.
   watch.Reset();
-  const PointIndex surface_index(mesh.positions);
   const MedialGraph graph = BuildMedialGraph(vgraph, interior, surface_index, edge, options.medial);
   summary.medial_nodes = graph.num_nodes();
   summary.medial_edges = graph.targets.size() / 2;
@@ -584,11 +608,19 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   {
     // Greedy cover, smallest first (§3.4.1 applied to one frame).
     const auto& all = segmenter.segments();
+    // Each segment's surface as a set (order does not matter below): rings
+    // overlap, so duplicates are dropped with per-segment stamps, not a sort.
     std::vector<std::vector<uint32_t>> verts(all.size());
+    std::vector<uint32_t> stamp(nv, UINT32_MAX);
     for (size_t s = 0; s < all.size(); ++s) {
-      for (uint32_t x : all[s].nodes) verts[s].insert(verts[s].end(), graph.rings[x].begin(), graph.rings[x].end());
-      std::sort(verts[s].begin(), verts[s].end());
-      verts[s].erase(std::unique(verts[s].begin(), verts[s].end()), verts[s].end());
+      for (uint32_t x : all[s].nodes) {
+        for (uint32_t v : graph.rings[x]) {
+          if (stamp[v] != s) {
+            stamp[v] = static_cast<uint32_t>(s);
+            verts[s].push_back(v);
+          }
+        }
+      }
     }
     std::vector<size_t> order(all.size());
     std::iota(order.begin(), order.end(), size_t{0});

@@ -42,7 +42,12 @@ InteriorPoints ComputeInteriorPoints(const TriangleMesh& mesh, const VertexGraph
   // All thickness rays in one batch (Embree's stream API), the cone of each
   // vertex contiguous.
   const size_t per = static_cast<size_t>(options.cone_rays);
-  std::vector<Eigen::Vector3d> origins, dirs;
+  // Reused per thread: arrays of this size allocated afresh every frame
+  // cost hundreds of page faults per frame.
+  thread_local std::vector<Eigen::Vector3d> origins, dirs;
+  thread_local std::vector<double> t_hit;
+  origins.clear();
+  dirs.clear();
   origins.reserve(n * per);
   dirs.reserve(n * per);
   std::vector<uint8_t> cast(n, 0);
@@ -65,7 +70,6 @@ InteriorPoints ComputeInteriorPoints(const TriangleMesh& mesh, const VertexGraph
       dirs.push_back(dir);
     }
   }
-  std::vector<double> t_hit;
   scene.FirstHitBatch(origins, dirs, t_near, t_hit);
   std::vector<double> hits;
   size_t ray = 0;

@@ -45,6 +45,94 @@ namespace {
 
 using Face = std::array<uint32_t, 3>;
 
+// The faces around each vertex, all in one pool: a list is a slice of it
+// with room to grow, moved to the pool's end (twice the room) when it fills.
+// One allocation instead of one vector per vertex (thousands of small heap
+// blocks per frame were a fifth of the remeshing), and lists stay near each
+// other in memory. Order within a list is kept by every edit.
+class FaceFans {
+ public:
+  struct Span {
+    const uint32_t* first;
+    const uint32_t* last;
+    const uint32_t* begin() const { return first; }
+    const uint32_t* end() const { return last; }
+    size_t size() const { return static_cast<size_t>(last - first); }
+    bool empty() const { return first == last; }
+    uint32_t operator[](size_t i) const { return first[i]; }
+  };
+
+  // `counts[v]`: faces of v to make room for (plus some slack).
+  void Init(const std::vector<uint32_t>& counts) {
+    fans_.resize(counts.size());
+    size_t total = 0;
+    for (size_t v = 0; v < counts.size(); ++v) {
+      fans_[v] = {static_cast<uint32_t>(total), 0, counts[v] + kSlack};
+      total += counts[v] + kSlack;
+    }
+    pool_.assign(total, 0);
+  }
+  // Invalidated by any Push, Reserve or AddVertex.
+  Span operator[](uint32_t v) const {
+    const Fan& f = fans_[v];
+    const uint32_t* b = pool_.data() + f.begin;
+    return {b, b + f.size};
+  }
+  void Push(uint32_t v, uint32_t face) {
+    if (fans_[v].size == fans_[v].cap) Reserve(v, fans_[v].size + 1);
+    Fan& f = fans_[v];
+    pool_[f.begin + f.size++] = face;
+  }
+  // Room for `n` faces in v's list without a move.
+  void Reserve(uint32_t v, uint32_t n) {
+    if (fans_[v].cap >= n) return;
+    Fan& f = fans_[v];
+    const uint32_t cap = std::max(2 * f.cap, n);
+    const uint32_t begin = static_cast<uint32_t>(pool_.size());
+    pool_.resize(pool_.size() + cap);
+    std::copy(pool_.begin() + f.begin, pool_.begin() + f.begin + f.size, pool_.begin() + begin);
+    f.begin = begin;
+    f.cap = cap;
+  }
+  // Removes every occurrence of `face`, keeping the order of the others.
+  void Remove(uint32_t v, uint32_t face) {
+    Fan& f = fans_[v];
+    uint32_t* b = pool_.data() + f.begin;
+    f.size = static_cast<uint32_t>(std::remove(b, b + f.size, face) - b);
+  }
+  void Clear(uint32_t v) { fans_[v].size = 0; }
+  uint32_t AddVertex() {
+    fans_.push_back({static_cast<uint32_t>(pool_.size()), 0, kSlack});
+    pool_.resize(pool_.size() + kSlack);
+    return static_cast<uint32_t>(fans_.size() - 1);
+  }
+  size_t num_vertices() const { return fans_.size(); }
+  // Renumbers faces by `remap` (every listed face must have a new number)
+  // and repacks the pool in vertex order.
+  void Remap(const std::vector<uint32_t>& remap) {
+    std::vector<uint32_t>& pool = spare_;
+    pool.clear();
+    size_t total = 0;
+    for (const Fan& f : fans_) total += f.size + kSlack;
+    pool.reserve(total);
+    for (Fan& f : fans_) {
+      const uint32_t begin = static_cast<uint32_t>(pool.size());
+      for (uint32_t i = 0; i < f.size; ++i) pool.push_back(remap[pool_[f.begin + i]]);
+      pool.resize(pool.size() + kSlack);
+      f = {begin, f.size, f.size + kSlack};
+    }
+    pool_.swap(pool);
+  }
+
+ private:
+  static constexpr uint32_t kSlack = 4;
+  struct Fan {
+    uint32_t begin, size, cap;
+  };
+  std::vector<Fan> fans_;
+  std::vector<uint32_t> pool_, spare_;
+};
+
 // An indexed triangle mesh with per-vertex face lists, edited in place by edge
 // collapses, splits and flips (each keeps a closed manifold closed and manifold
 // and preserves the faces' orientation) and tangential smoothing.
@@ -54,24 +142,47 @@ class MeshEditor {
   MeshEditor(const TriangleMesh& input, double min_normal_cosine) : min_normal_cosine_(min_normal_cosine) {
     const size_t n = input.num_vertices();
     pos_ = input.positions;
-    vfaces_.resize(n);
     alive_v_.assign(n, 1);
     parent_.resize(n);
     for (uint32_t i = 0; i < n; ++i) parent_[i] = i;
     referenced_.assign(n, 0);
     mark_.assign(n, 0);
+    faces_.clear();
+    faces_.reserve(input.faces.size());
     for (const Triangle& t : input.faces) {
       if (t[0].value >= n || t[1].value >= n || t[2].value >= n) continue;
       if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-      const uint32_t f = static_cast<uint32_t>(faces_.size());
       faces_.push_back({t[0].value, t[1].value, t[2].value});
-      alive_f_.push_back(1);
-      for (int k = 0; k < 3; ++k) {
-        vfaces_[t[k].value].push_back(f);
-        referenced_[t[k].value] = 1;
+      for (int k = 0; k < 3; ++k) referenced_[t[k].value] = 1;
+    }
+    alive_f_.assign(faces_.size(), 1);
+    {
+      std::vector<uint32_t> counts(n, 0);
+      for (const Face& t : faces_) {
+        for (uint32_t w : t) ++counts[w];
       }
+      vfaces_.Init(counts);
+    }
+    for (uint32_t f = 0; f < faces_.size(); ++f) {
+      for (uint32_t w : faces_[f]) vfaces_.Push(w, f);
     }
     LockIrregularVertices();
+  }
+
+  // Drops dead faces and renumbers the live ones in their order, so later
+  // passes (which scan every face) no longer walk the faces the first
+  // collapse removed: on an EPVH hull that is three quarters of them.
+  void CompactFaces() {
+    std::vector<uint32_t> remap(faces_.size(), UINT32_MAX);
+    uint32_t k = 0;
+    for (uint32_t f = 0; f < faces_.size(); ++f) {
+      if (!alive_f_[f]) continue;
+      remap[f] = k;
+      faces_[k++] = faces_[f];
+    }
+    faces_.resize(k);
+    alive_f_.assign(k, 1);
+    vfaces_.Remap(remap);
   }
 
   size_t locked() const { return static_cast<size_t>(std::count(locked_.begin(), locked_.end(), 1)); }
@@ -236,7 +347,7 @@ class MeshEditor {
       return -1;
     };
     for (uint32_t v = 0; v < pos_.size(); ++v) {
-      const auto& fs = vfaces_[v];
+      const FaceFans::Span fs = vfaces_[v];
       if (fs.empty()) continue;
       next_face.clear();
       bool ok = true;
@@ -282,6 +393,15 @@ class MeshEditor {
       }
     }
   }
+  // Neighbours of a free vertex (a single closed fan): the vertex after v in
+  // each of its faces.
+  void FanNeighbours(uint32_t v, std::vector<uint32_t>& out) const {
+    out.clear();
+    for (uint32_t f : vfaces_[v]) {
+      const Face& t = faces_[f];
+      out.push_back(t[0] == v ? t[1] : (t[1] == v ? t[2] : t[0]));
+    }
+  }
   uint32_t NextMark() {
     if (++mark_gen_ == 0) {
       std::fill(mark_.begin(), mark_.end(), 0);
@@ -318,12 +438,16 @@ class MeshEditor {
     const uint32_t c = opposite(shared[0]), d = opposite(shared[1]);
     if (c == d || c == UINT32_MAX || d == UINT32_MAX) return false;
 
-    Neighbours(b, nb_);
-    Neighbours(a, na_);  // leaves N(a) marked with the current generation
+    // a and b are free (never locked), so each is the centre of one closed
+    // fan and its neighbours are the vertices that follow it in its faces,
+    // each met once: no de-duplication needed.
+    const uint32_t g = NextMark();
+    FanNeighbours(a, na_);
+    for (uint32_t w : na_) mark_[w] = g;
+    FanNeighbours(b, nb_);
     // Link condition (Dey et al. 1999): the common neighbours of a and b are
     // exactly c and d, otherwise the collapse pinches the surface.
     {
-      const uint32_t g = mark_gen_;
       size_t common = 0;
       for (uint32_t w : nb_) common += mark_[w] == g ? 1 : 0;
       if (common != 2) return false;
@@ -370,18 +494,17 @@ class MeshEditor {
     // Apply: remove the two shared faces, re-point b's faces to a.
     for (uint32_t f : {shared[0], shared[1]}) {
       alive_f_[f] = 0;
-      for (uint32_t w : faces_[f]) {
-        auto& list = vfaces_[w];
-        list.erase(std::remove(list.begin(), list.end(), f), list.end());
-      }
+      for (uint32_t w : faces_[f]) vfaces_.Remove(w, f);
     }
+    // Room first: a's list must not move while b's is read.
+    vfaces_.Reserve(a, static_cast<uint32_t>(vfaces_[a].size() + vfaces_[b].size()));
     for (uint32_t f : vfaces_[b]) {
       for (uint32_t& w : faces_[f]) {
         if (w == b) w = a;
       }
-      vfaces_[a].push_back(f);
+      vfaces_.Push(a, f);
     }
-    vfaces_[b].clear();
+    vfaces_.Clear(b);
     alive_v_[b] = 0;
     parent_[b] = a;
     pos_[a] = p;
@@ -414,15 +537,12 @@ class MeshEditor {
       if (w == from) w = to;
     }
   }
-  void RemoveFaceOf(uint32_t v, uint32_t f) {
-    auto& list = vfaces_[v];
-    list.erase(std::remove(list.begin(), list.end(), f), list.end());
-  }
+  void RemoveFaceOf(uint32_t v, uint32_t f) { vfaces_.Remove(v, f); }
   uint32_t NewFace(const Face& t) {
     const uint32_t f = static_cast<uint32_t>(faces_.size());
     faces_.push_back(t);
     alive_f_.push_back(1);
-    for (uint32_t w : t) vfaces_[w].push_back(f);
+    for (uint32_t w : t) vfaces_.Push(w, f);
     return f;
   }
 
@@ -433,7 +553,7 @@ class MeshEditor {
     if (!EdgeFaces(a, b, f0, f1, c, d)) return false;
     const uint32_t m = static_cast<uint32_t>(pos_.size());
     pos_.push_back(0.5 * (pos_[a] + pos_[b]));
-    vfaces_.emplace_back();
+    vfaces_.AddVertex();
     alive_v_.push_back(1);
     locked_.push_back(0);
     referenced_.push_back(1);
@@ -449,8 +569,8 @@ class MeshEditor {
     faces_[f1] = t1;
     RemoveFaceOf(b, f0);
     RemoveFaceOf(a, f1);
-    vfaces_[m].push_back(f0);
-    vfaces_[m].push_back(f1);
+    vfaces_.Push(m, f0);
+    vfaces_.Push(m, f1);
     NewFace(n0);
     NewFace(n1);
     return true;
@@ -491,20 +611,43 @@ class MeshEditor {
     faces_[f1] = {d, b, c};
     RemoveFaceOf(b, f0);
     RemoveFaceOf(a, f1);
-    vfaces_[d].push_back(f0);
-    vfaces_[c].push_back(f1);
+    vfaces_.Push(d, f0);
+    vfaces_.Push(c, f1);
     return true;
   }
 
+  // The editor's arrays live in one workspace per thread, reused by every
+  // editor of that thread: fresh arrays of this size every frame cost more
+  // in page faults (a few hundred per frame) than many of the edits.
+  struct Workspace {
+    std::vector<Eigen::Vector3d> pos;
+    std::vector<Face> faces;
+    std::vector<uint8_t> alive_f;
+    FaceFans vfaces;
+    std::vector<uint8_t> alive_v, locked, referenced;
+    std::vector<uint32_t> parent;
+    std::vector<uint32_t> na, nb, nc;
+    std::vector<uint32_t> mark;
+  };
+  static Workspace& ThreadWorkspace() {
+    thread_local Workspace workspace;
+    return workspace;
+  }
+
   const double min_normal_cosine_;
-  std::vector<Eigen::Vector3d> pos_;
-  std::vector<Face> faces_;
-  std::vector<uint8_t> alive_f_;
-  std::vector<std::vector<uint32_t>> vfaces_;
-  std::vector<uint8_t> alive_v_, locked_, referenced_;
-  std::vector<uint32_t> parent_;
-  std::vector<uint32_t> na_, nb_, nc_;
-  std::vector<uint32_t> mark_;
+  Workspace& ws_ = ThreadWorkspace();
+  std::vector<Eigen::Vector3d>& pos_ = ws_.pos;
+  std::vector<Face>& faces_ = ws_.faces;
+  std::vector<uint8_t>& alive_f_ = ws_.alive_f;
+  FaceFans& vfaces_ = ws_.vfaces;
+  std::vector<uint8_t>& alive_v_ = ws_.alive_v;
+  std::vector<uint8_t>& locked_ = ws_.locked;
+  std::vector<uint8_t>& referenced_ = ws_.referenced;
+  std::vector<uint32_t>& parent_ = ws_.parent;
+  std::vector<uint32_t>& na_ = ws_.na;
+  std::vector<uint32_t>& nb_ = ws_.nb;
+  std::vector<uint32_t>& nc_ = ws_.nc;
+  std::vector<uint32_t>& mark_ = ws_.mark;
   uint32_t mark_gen_ = 0;
 };
 
@@ -525,6 +668,7 @@ Result<SimplifiedMesh> RemeshToEdgeLength(const TriangleMesh& input, const Remes
   // the strips once.
   collapses += editor.CollapseShortEdges(options.crowd_factor * target, std::numeric_limits<double>::infinity(),
                                          /*max_passes=*/4);
+  editor.CompactFaces();
   for (int it = 0; it < options.iterations; ++it) {
     splits += editor.SplitLongEdges(high);
     collapses += editor.CollapseShortEdges(low, high, /*max_passes=*/3);

@@ -61,12 +61,24 @@ size_t VisibilityOracle::CountBlocked(const std::vector<uint32_t>& ring, size_t 
     }
   }
   if (known > enough || pending_.empty()) return known;
-  scene_.OccludedBatch(viewpoint_, targets_, margin_, result_);
-  for (size_t i = 0; i < pending_.size(); ++i) {
-    state[pending_[i]] = result_[i] ? kHidden : kVisible;
-    known += result_[i] ? 1 : 0;
+  // Rays go out in chunks, and the rest are not cast once more than `enough`
+  // are hidden: the caller's answer (occluded) is then settled. Half the rays
+  // of a frame were cast for nodes found occluded, most of them after the
+  // answer was known. The vertices left untested stay unknown in the cache.
+  constexpr size_t kChunk = 8;
+  for (size_t begin = 0; begin < pending_.size(); begin += kChunk) {
+    const size_t end = std::min(pending_.size(), begin + kChunk);
+    chunk_.assign(targets_.begin() + static_cast<std::ptrdiff_t>(begin),
+                  targets_.begin() + static_cast<std::ptrdiff_t>(end));
+    scene_.OccludedBatch(viewpoint_, chunk_, margin_, result_);
+    for (size_t i = begin; i < end; ++i) {
+      const bool hidden = result_[i - begin] != 0;
+      state[pending_[i]] = hidden ? kHidden : kVisible;
+      known += hidden ? 1 : 0;
+    }
+    rays_ += end - begin;
+    if (known > enough) break;
   }
-  rays_ += pending_.size();
   return known;
 }
 

@@ -54,7 +54,7 @@ class VisibilityOracle {
   std::vector<std::pair<Eigen::Vector3d, std::vector<uint8_t>>> cache_;
   std::vector<uint8_t>* state_ = nullptr;
   std::vector<uint32_t> pending_;
-  std::vector<Eigen::Vector3d> targets_;
+  std::vector<Eigen::Vector3d> targets_, chunk_;
   std::vector<uint8_t> result_;
   size_t rays_ = 0, reused_ = 0;
 };

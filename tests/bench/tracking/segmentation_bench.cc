@@ -10,7 +10,9 @@
 // remeshing step. Per-stage wall and thread-CPU times are printed: on a shared
 // machine the CPU time is the figure to compare.
 //
-// Usage: tracking_segmentation_bench [runs]   (default 9 runs per hull, median)
+// Usage: tracking_segmentation_bench [runs] [filter]   (default 9 runs per
+// hull, median; with a filter only the hulls whose name contains it, e.g.
+// "frame 40" to profile one hull under callgrind)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -154,6 +156,8 @@ Row RunCase(const Case& c, int runs) {
               "rays %zu\n",
               s.simplified_vertices, s.splits, s.collapses, s.flips, s.average_edge_length, s.epsilon, s.medial_nodes, s.viewpoints,
               s.rays);
+  std::printf("  volumes: %zu rejected, %zu tip volumes, %zu duplicates, %zu cover repeats, %zu vertices filled\n",
+              s.rejected_volumes, s.tip_volumes, s.duplicates, s.covered_repeats, s.filled_vertices);
   for (const auto& w : s.warnings) std::printf("  warning: %s\n", w.c_str());
   std::printf("  per stage (median of %d):\n", runs);
   stages.Print();
@@ -171,6 +175,7 @@ Row RunCase(const Case& c, int runs) {
 
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 9;
+  const std::string filter = argc > 2 ? argv[2] : "";
   std::printf("start: %s\n", testing::LoadAverageText().c_str());
   std::vector<Case> cases;
   {
@@ -191,6 +196,10 @@ int main(int argc, char** argv) {
   // EPVH hulls of the simulator (8 cameras, 640×480).
   for (const auto& [motion, frames] : std::vector<std::pair<std::string, std::vector<int64_t>>>{
            {"dance", {0, 40, 80}}, {"handshake", {0, 50}}}) {
+    if (("EPVH " + motion).find(filter) == std::string::npos && filter.find("EPVH " + motion) == std::string::npos &&
+        filter.find("frame") == std::string::npos && !filter.empty()) {
+      continue;
+    }
     sim::SimOptions o;
     o.motion = motion;
     auto studio = sim::Studio::Create(o);
@@ -199,17 +208,21 @@ int main(int argc, char** argv) {
       continue;
     }
     for (int64_t f : frames) {
+      const std::string name = "EPVH " + motion + " frame " + std::to_string(f);
+      if (name.find(filter) == std::string::npos) continue;  // not asked for: skip its EPVH too
       auto hull = eval::MakeSimHull(**studio, f);
       if (!hull.ok()) {
         std::printf("EPVH %s frame %ld: %s\n", motion.c_str(), static_cast<long>(f), hull.status().ToString().c_str());
         continue;
       }
-      cases.push_back({"EPVH " + motion + " frame " + std::to_string(f), std::move(hull->hull), std::move(hull->labels)});
+      cases.push_back({name, std::move(hull->hull), std::move(hull->labels)});
     }
   }
 #endif
   std::vector<Row> rows;
-  for (const Case& c : cases) rows.push_back(RunCase(c, runs));
+  for (const Case& c : cases) {
+    if (c.name.find(filter) != std::string::npos) rows.push_back(RunCase(c, runs));
+  }
   std::printf("\nsummary (median of %d runs; target: ours <= 30 ms for a ~5,000-vertex hull; %s)\n", runs,
               testing::LoadAverageText().c_str());
   std::printf("  ours proc: process CPU, all threads (thickness rays are traced on oneTBB workers)\n");
