@@ -210,44 +210,94 @@ class Segmenter {
         edge_(edge),
         eps_(eps),
         summary_(summary),
-        oracle_(mesh, scene, options.visibility_margin_edges * edge),
+        viewpoint_oracle_(mesh, scene, options.visibility_margin_edges * edge),
+        tip_oracle_(mesh, scene, options.visibility_margin_edges * edge),
         distance_grid_(mesh, surface_index, eps + 0.5 * edge),
         node_segments_(graph.num_nodes()) {}
 
   // Algorithm 1: viewpoints in order of ρ until no node is free.
+  //
+  // The next viewpoint depends only on which nodes the volumes so far took,
+  // not on their decomposition, so it is known as soon as a volume is grown:
+  // it is grown on a second thread while this one decomposes the current
+  // volume (in order, so segments, repeats and ids are as in a serial run).
+  // The two threads see the mesh through separate visibility caches (viewpoint
+  // volumes here, tips in the decomposition); visibility is a fixed function
+  // of viewpoint and vertex, so only the ray count can differ.
   void Run(const std::vector<double>& rho) {
     const size_t n = graph_.num_nodes();
     std::vector<uint32_t> order(n);
     std::iota(order.begin(), order.end(), 0u);
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return rho[a] > rho[b]; });
     std::vector<uint8_t> free(n, 1);
-    for (uint32_t w : order) {
-      if (!free[w]) continue;
+    size_t cursor = 0;
+    // The next free node in ρ order, or -1 when none is left (or the guard on
+    // the number of viewpoints stops the loop).
+    auto next_viewpoint = [&]() -> int64_t {
+      while (cursor < n && !free[order[cursor]]) ++cursor;
+      if (cursor >= n) return -1;
       if (summary_.viewpoints >= options_.max_viewpoints) {
         summary_.warnings.push_back("stopped after max_viewpoints=" + std::to_string(options_.max_viewpoints) +
                                     " viewpoints; remaining vertices were given their nearest segment");
-        break;
+        return -1;
       }
       ++summary_.viewpoints;
-      VisibleVolume vv = Grow(w, nullptr);
+      return order[cursor++];
+    };
+    int64_t w = next_viewpoint();
+    if (w < 0) return;
+    VisibleVolume vv = Grow(static_cast<uint32_t>(w), nullptr, viewpoint_oracle_);
+    while (true) {
       free[w] = 0;
       for (uint32_t x : vv.nodes) free[x] = 0;
+      const int64_t w_next = next_viewpoint();
+      VisibleVolume vv_next;
+      double wall_next = 0.0, cpu_next = 0.0;
+      tbb::task_group next_task;
+      if (w_next >= 0) {
+        next_task.run([&] {
+          const StageTimer timer;  // on the thread that grows it
+          vv_next = ComputeVisibleVolume(graph_, mesh_, viewpoint_oracle_, static_cast<uint32_t>(w_next), nullptr,
+                                         options_.visibility);
+          timer.AddTo(&wall_next, &cpu_next);
+        });
+      }
       if (vv.extent < options_.min_extent_epsilons * eps_) {
         ++summary_.rejected_volumes;
-        continue;
+      } else {
+        Decompose(vv, 0, SegmentKind::kConvexVolume);
       }
-      Decompose(vv, 0, SegmentKind::kConvexVolume);
+      const StageTimer wait;
+      next_task.wait();
+      // Time this thread spent waiting for the next volume counts as
+      // visibility here (the decomposition's share is taken from the rest).
+      wait.AddTo(&main_visibility_ms_, &main_visibility_cpu_ms_);
+      summary_.ms_visibility += wall_next;
+      summary_.cpu_ms_visibility += cpu_next;
+      if (w_next < 0) break;
+      w = w_next;
+      vv = std::move(vv_next);
     }
-    summary_.rays = oracle_.rays();
+    summary_.rays = viewpoint_oracle_.rays() + tip_oracle_.rays();
   }
 
   const std::vector<NodeSegment>& segments() const { return segments_; }
+  // Wall and thread-CPU milliseconds this thread spent growing volumes or
+  // waiting for one grown on the other thread.
+  double main_visibility_ms() const { return main_visibility_ms_; }
+  double main_visibility_cpu_ms() const { return main_visibility_cpu_ms_; }
 
  private:
-  VisibleVolume Grow(uint32_t viewpoint, const std::vector<uint8_t>* allowed) {
+  // On the calling thread (the first viewpoint and the tips of the decomposition).
+  VisibleVolume Grow(uint32_t viewpoint, const std::vector<uint8_t>* allowed, VisibilityOracle& oracle) {
     const StageTimer timer;
-    VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle_, viewpoint, allowed, options_.visibility);
-    timer.AddTo(&summary_.ms_visibility, &summary_.cpu_ms_visibility);
+    VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle, viewpoint, allowed, options_.visibility);
+    double wall = 0.0, cpu = 0.0;
+    timer.AddTo(&wall, &cpu);
+    summary_.ms_visibility += wall;
+    summary_.cpu_ms_visibility += cpu;
+    main_visibility_ms_ += wall;
+    main_visibility_cpu_ms_ += cpu;
     return vv;
   }
 
@@ -397,7 +447,7 @@ class Segmenter {
     for (uint32_t x : vv.nodes) inside[x] = 1;
     for (uint32_t t : tips) {
       if (covered[t]) continue;
-      VisibleVolume sub = Grow(t, &inside);
+      VisibleVolume sub = Grow(t, &inside, tip_oracle_);
       ++summary_.tip_volumes;
       for (uint32_t x : sub.nodes) covered[x] = 1;
       if (sub.extent < options_.min_extent_epsilons * eps_) continue;
@@ -443,7 +493,10 @@ class Segmenter {
   const SegmentationOptions& options_;
   double edge_, eps_;
   SegmentationSummary& summary_;
-  VisibilityOracle oracle_;
+  // Separate caches: the viewpoint volumes are grown on a second thread
+  // while the decomposition grows its tips' volumes on this one.
+  VisibilityOracle viewpoint_oracle_, tip_oracle_;
+  double main_visibility_ms_ = 0.0, main_visibility_cpu_ms_ = 0.0;
   // The bridge limit is ε plus half an edge: the distance is taken to the
   // nearest vertex, an overestimate by at most about half an edge.
   SurfaceDistanceGrid distance_grid_;
@@ -725,8 +778,8 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     double wall = 0.0, cpu = 0.0;
     watch.AddTo(&wall, &cpu);
     summary.ms_segment = wall;
-    summary.ms_decompose = std::max(0.0, wall - summary.ms_visibility);
-    summary.cpu_ms_decompose = std::max(0.0, cpu - summary.cpu_ms_visibility);
+    summary.ms_decompose = std::max(0.0, wall - segmenter.main_visibility_ms());
+    summary.cpu_ms_decompose = std::max(0.0, cpu - segmenter.main_visibility_cpu_ms());
   }
 
   // 6. Back to the input mesh: each input vertex follows the vertex it was

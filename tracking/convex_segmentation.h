@@ -101,13 +101,18 @@ struct SegmentationSummary {
   size_t filled_vertices = 0;  // simplified vertices no segment reached, given their nearest segment
   double average_edge_length = 0.0;  // of the simplified mesh
   double epsilon = 0.0;
-  // Wall-clock milliseconds per stage. ms_segment = ms_visibility (growing the
-  // visible volumes, their rays included) + ms_decompose (tips, compatibility,
-  // recursion, cover and the vertex assignment).
+  // Wall-clock milliseconds per stage. ms_segment is the visible volumes and
+  // their decomposition together; ms_visibility sums the time spent growing
+  // volumes (rays included) on both threads (the viewpoint volumes are grown
+  // on a second thread while the previous one is decomposed, so it may
+  // overlap ms_decompose); ms_decompose = ms_segment minus this thread's
+  // share of growing (tips, compatibility, recursion, cover and the vertex
+  // assignment).
   double ms_simplify = 0.0, ms_interior = 0.0, ms_graph = 0.0, ms_segment = 0.0, ms_total = 0.0;
   double ms_visibility = 0.0, ms_decompose = 0.0;
-  // Thread CPU milliseconds of the same stages (the calling thread's): the
-  // figure to compare on a shared machine, where wall time includes waiting.
+  // Thread CPU milliseconds of the same stages (the calling thread's; for
+  // cpu_ms_visibility, of whichever thread grew the volume): the figure to
+  // compare on a shared machine, where wall time includes waiting.
   double cpu_ms_simplify = 0.0, cpu_ms_interior = 0.0, cpu_ms_graph = 0.0, cpu_ms_visibility = 0.0,
          cpu_ms_decompose = 0.0, cpu_ms_total = 0.0;
   std::vector<std::string> warnings;  // degenerate input and guards that fired

@@ -5,6 +5,9 @@
 #include <unordered_map>
 #include <utility>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace hullcast::tracking {
 
 Status MedialGraphOptions::Validate() const {
@@ -71,12 +74,16 @@ MedialGraph BuildMedialGraph(const VertexGraph& vertex_graph,
   g.radius.resize(n);
   g.rings.resize(n);
   const double margin = options.ring_margin_edges * edge_length;
-  for (size_t i = 0; i < n; ++i) {
-    double d2 = 0.0;
-    surface_index.Nearest(g.nodes[i], &d2);
-    g.radius[i] = std::sqrt(d2);
-    surface_index.Radius(g.nodes[i], options.ring_scale * g.radius[i] + margin, g.rings[i]);
-  }
+  // Nodes are independent (each writes only its own radius and ring, and the
+  // kd-tree queries are thread-safe): blocks of them on oneTBB workers.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 64), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      double d2 = 0.0;
+      surface_index.Nearest(g.nodes[i], &d2);
+      g.radius[i] = std::sqrt(d2);
+      surface_index.Radius(g.nodes[i], options.ring_scale * g.radius[i] + margin, g.rings[i]);
+    }
+  });
 
   // 3. Edges: k nearest nodes plus the nodes of mesh-adjacent vertices.
   std::vector<std::pair<uint32_t, uint32_t>> edges;

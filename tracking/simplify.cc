@@ -157,7 +157,8 @@ class MeshEditor {
     }
     alive_f_.assign(faces_.size(), 1);
     {
-      std::vector<uint32_t> counts(n, 0);
+      std::vector<uint32_t>& counts = ws_.scratch;
+      counts.assign(n, 0);
       for (const Face& t : faces_) {
         for (uint32_t w : t) ++counts[w];
       }
@@ -173,7 +174,8 @@ class MeshEditor {
   // passes (which scan every face) no longer walk the faces the first
   // collapse removed: on an EPVH hull that is three quarters of them.
   void CompactFaces() {
-    std::vector<uint32_t> remap(faces_.size(), UINT32_MAX);
+    std::vector<uint32_t>& remap = ws_.scratch;
+    remap.assign(faces_.size(), UINT32_MAX);
     uint32_t k = 0;
     for (uint32_t f = 0; f < faces_.size(); ++f) {
       if (!alive_f_[f]) continue;
@@ -199,7 +201,7 @@ class MeshEditor {
     const double target2 = target * target;
     const double max_edge2 = std::isfinite(max_edge) ? max_edge * max_edge : std::numeric_limits<double>::infinity();
     size_t collapses = 0;
-    std::vector<Entry> entries;
+    std::vector<Entry>& entries = ws_.entries;
     for (int pass = 0; pass < max_passes; ++pass) {
       entries.clear();
       for (uint32_t f = 0; f < faces_.size(); ++f) {
@@ -233,7 +235,7 @@ class MeshEditor {
   size_t SplitLongEdges(double max_edge) {
     const double max_edge2 = max_edge * max_edge;
     size_t splits = 0;
-    std::vector<Entry> entries;
+    std::vector<Entry>& entries = ws_.entries;
     for (int pass = 0; pass < 32; ++pass) {
       entries.clear();
       for (uint32_t f = 0; f < faces_.size(); ++f) {
@@ -262,7 +264,8 @@ class MeshEditor {
   // so the surface keeps its shape.
   size_t FlipEdges(double coplanar_cosine) {
     size_t flips = 0;
-    std::vector<std::pair<uint32_t, uint32_t>> edges;
+    std::vector<std::pair<uint32_t, uint32_t>>& edges = ws_.edges;
+    edges.clear();
     for (uint32_t f = 0; f < faces_.size(); ++f) {
       if (!alive_f_[f]) continue;
       for (int k = 0; k < 3; ++k) {
@@ -280,14 +283,16 @@ class MeshEditor {
   // while the vertices spread evenly.
   void SmoothTangential(double lambda) {
     const size_t n = pos_.size();
-    std::vector<Eigen::Vector3d> normal(n, Eigen::Vector3d::Zero());
+    std::vector<Eigen::Vector3d>& normal = ws_.normal;
+    normal.assign(n, Eigen::Vector3d::Zero());
     for (uint32_t f = 0; f < faces_.size(); ++f) {
       if (!alive_f_[f]) continue;
       const Face& t = faces_[f];
       const Eigen::Vector3d nf = FaceNormal(pos_[t[0]], pos_[t[1]], pos_[t[2]]);
       for (uint32_t w : t) normal[w] += nf;
     }
-    std::vector<Eigen::Vector3d> next = pos_;
+    std::vector<Eigen::Vector3d>& next = ws_.next;
+    next = pos_;
     for (uint32_t v = 0; v < n; ++v) {
       if (!alive_v_[v] || locked_[v] || vfaces_[v].empty()) continue;
       const double len = normal[v].norm();
@@ -417,12 +422,21 @@ class MeshEditor {
   // `tiny`: a face whose doubled area falls to this is degenerate (refused).
   // `max_edge2`: squared length limit of the edges the collapse creates.
   bool TryCollapse(uint32_t a, uint32_t b, double max_edge2, double tiny) {
-    // The two faces on edge a–b and their opposite vertices c, d.
+    // The two faces on edge a–b and their opposite vertices c, d. a and b
+    // are free (never locked), so each is the centre of one closed fan and
+    // its neighbours are the vertices that follow it in its faces, each met
+    // once: N(a) is gathered (and marked) in the same walk.
     uint32_t shared[2];
     int count = 0;
+    const uint32_t g = NextMark();
+    na_.clear();
     for (uint32_t f : vfaces_[a]) {
       const Face& t = faces_[f];
-      if (t[0] == b || t[1] == b || t[2] == b) {
+      const int k = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
+      const uint32_t x = t[(k + 1) % 3], y = t[(k + 2) % 3];
+      na_.push_back(x);
+      mark_[x] = g;
+      if (x == b || y == b) {
         if (count < 2) shared[count] = f;
         ++count;
       }
@@ -438,12 +452,6 @@ class MeshEditor {
     const uint32_t c = opposite(shared[0]), d = opposite(shared[1]);
     if (c == d || c == UINT32_MAX || d == UINT32_MAX) return false;
 
-    // a and b are free (never locked), so each is the centre of one closed
-    // fan and its neighbours are the vertices that follow it in its faces,
-    // each met once: no de-duplication needed.
-    const uint32_t g = NextMark();
-    FanNeighbours(a, na_);
-    for (uint32_t w : na_) mark_[w] = g;
     FanNeighbours(b, nb_);
     // Link condition (Dey et al. 1999): the common neighbours of a and b are
     // exactly c and d, otherwise the collapse pinches the surface.
@@ -628,6 +636,11 @@ class MeshEditor {
     std::vector<uint32_t> parent;
     std::vector<uint32_t> na, nb, nc;
     std::vector<uint32_t> mark;
+    // Scratch of the passes.
+    std::vector<Entry> entries;
+    std::vector<std::pair<uint32_t, uint32_t>> edges;
+    std::vector<Eigen::Vector3d> normal, next;
+    std::vector<uint32_t> scratch;
   };
   static Workspace& ThreadWorkspace() {
     thread_local Workspace workspace;
