@@ -421,7 +421,8 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
   while (!stop.load()) {
     auto r = transport::Receive(dealer_, std::chrono::milliseconds(push_.pending() > 0 ? 5 : options_.loop.poll_ms));
     if (r.ok()) {
-      auto mesh = worker_.ProcessMessage(r->bytes());
+      std::optional<v1::MeshFrame> notice;
+      auto mesh = worker_.ProcessMessage(r->bytes(), &notice);
       ++finished_;
       // Ask for the next frame before sending this one: the assembler can
       // route it while the mesh is on its way to the sequencer.
@@ -434,6 +435,14 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
         log->debug("{}: {}", options_.name, mesh.status().ToString());  // stale: counted, normal under overload
       } else {
         log->warn("{}: {}", options_.name, mesh.status().ToString());
+      }
+      if (notice) {
+        // The sequencer settles the frame at once instead of waiting for it.
+        if (Status s = push_.Send(kDropNoticeTopic, *notice); s.ok()) {
+          ++drop_notices_;
+        } else {
+          log->warn("{}: drop notice for frame {} not sent: {}", options_.name, notice->frame_id(), s.ToString());
+        }
       }
     } else if (r.status().code() == StatusCode::kDeadlineExceeded) {
       Report();  // idle heartbeat: the assembler (maybe restarted) knows this worker is free
@@ -451,8 +460,8 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
       snapshot_ = worker_.summary();
     }
     if (ticker.Due()) {
-      log->info("{}: {}; sent {}, dropped at the push queue {}", options_.name, worker_.summary().ToString(),
-                push_.sent(), push_.dropped());
+      log->info("{}: {}; sent {} (drop notices {}), dropped at the push queue {}", options_.name,
+                worker_.summary().ToString(), push_.sent(), drop_notices_, push_.dropped());
     }
   }
   (void)push_.FlushUntil(Deadline(std::chrono::milliseconds(200)));
@@ -533,7 +542,11 @@ Status SequencerDaemon::Run(const std::atomic<bool>& stop) {
         return r.status().WithContext("sequencer receive");
       }
       if (!r->has_value()) break;
-      (void)sequencer_.AddMessage((*r)->bytes(), MonotonicNanos(), &ready);
+      if ((*r)->topic == kDropNoticeTopic) {
+        (void)sequencer_.AddDropNoticeMessage((*r)->bytes(), MonotonicNanos(), &ready);
+      } else {
+        (void)sequencer_.AddMessage((*r)->bytes(), MonotonicNanos(), &ready);
+      }
     }
     sequencer_.Poll(MonotonicNanos(), &ready);
     Publish(ready);

@@ -49,6 +49,12 @@
 
 namespace hullcast::recon {
 
+// Worker → sequencer topics: a built MeshFrame goes under "mesh"; a ViewSet a
+// worker took and built nothing from (stale, failed) gives a drop notice, a
+// MeshFrame without geometry, under kDropNoticeTopic, so the sequencer does
+// not hold later frames waiting for it (recon/sequencer.h "Drop notices").
+inline constexpr const char* kDropNoticeTopic = "dropped";
+
 // The studio config's `recon:` section. Every key is optional:
 //
 //   recon:
@@ -172,6 +178,7 @@ class WorkerDaemon {
   zmq::socket_t dealer_;
   transport::LiveSender push_;
   uint64_t finished_ = 0;  // ViewSets taken off the socket (built, stale or bad)
+  uint64_t drop_notices_ = 0;  // sent to the sequencer for frames built into nothing
   mutable std::mutex mu_;
   WorkerSummary snapshot_;
 };

@@ -6,6 +6,7 @@
 
 #include "core/clock.h"
 #include "core/log.h"
+#include "proto/hull_kind.h"
 
 namespace hullcast::recon {
 
@@ -23,7 +24,8 @@ Status SequencerOptions::Validate() const {
 std::string SequencerSummary::ToString() const {
   std::ostringstream s;
   s << "received " << received << ", published " << published << " (partial " << partial << ", not closed "
-    << not_closed << "), late " << late << ", duplicates " << duplicates << ", gaps " << gaps << " (known " << known_gaps << "), bad " << bad
+    << not_closed << ", empty " << empty << "), dropped by workers " << worker_dropped << " (late notices "
+    << late_notices << "), late " << late << ", duplicates " << duplicates << ", gaps " << gaps << " (known " << known_gaps << "), bad " << bad
     << ", held " << held << ", restarts " << restarts << ", hold ms mean " << hold_ms_mean << " max " << hold_ms_max
     << ", wait ms " << wait_ms;
   return s.str();
@@ -63,18 +65,52 @@ void Sequencer::NoteSpan(const v1::MeshFrame& frame) {
   summary_.wait_ms = WaitNs() * 1e-6;
 }
 
+Status Sequencer::AddDropNoticeMessage(std::string_view payload, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  auto notice = proto::ParseAndValidate<v1::MeshFrame>(payload);
+  if (notice.ok() && !proto::IsEmptyHull(*notice)) {
+    notice = InvalidArgumentError("drop notice for frame " + std::to_string(notice->frame_id()) + " carries geometry");
+  }
+  if (!notice.ok()) {
+    ++summary_.bad;
+    Log("recon")->debug("sequencer: bad drop notice: {}", notice.status().ToString());
+    Poll(now_ns, out);
+    return notice.status();
+  }
+  AddDropped(*notice, now_ns, out);
+  return Status::Ok();
+}
+
+void Sequencer::AddDropped(const v1::MeshFrame& notice, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
+  // Only what the order needs: id, the assembler's previous frame, the
+  // assembled time (the wait rule, should the notice itself wait for a gap).
+  // No NoteSpan: a dropped frame's time in the pool (stale: it waited too
+  // long) says nothing about how long a frame still coming may take.
+  v1::MeshFrame marker;
+  marker.set_frame_id(notice.frame_id());
+  if (notice.has_previous_assembled_frame_id()) marker.set_previous_assembled_frame_id(notice.previous_assembled_frame_id());
+  marker.mutable_times()->set_assembled_wall_ns(notice.times().assembled_wall_ns());
+  Insert(std::move(marker), true, now_ns, out);
+}
+
 void Sequencer::Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
   ++summary_.received;
   NoteSpan(frame);
+  Insert(std::move(frame), false, now_ns, out);
+}
+
+void Sequencer::Insert(v1::MeshFrame frame, bool dropped, int64_t now_ns, std::vector<v1::MeshFrame>* out) {
   const uint64_t id = frame.frame_id();
   if (last_ && id + options_.restart_gap < *last_) {
     ++summary_.restarts;
     Log("recon")->info("sequencer: frame id {} after {}: trigger count restarted", id, *last_);
     Flush(now_ns, out);
     last_.reset();
+    last_published_.reset();
   }
   if (last_ && id <= *last_) {
-    if (id == *last_) {
+    if (dropped) {
+      ++summary_.late_notices;  // the wait already gave up on it (counted as a gap then)
+    } else if (id == *last_) {
       ++summary_.duplicates;
     } else {
       ++summary_.late;
@@ -101,7 +137,7 @@ void Sequencer::Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFra
   if (frame.has_previous_assembled_frame_id() && frame.previous_assembled_frame_id() < id) {
     previous = frame.previous_assembled_frame_id();
   }
-  held_.emplace(id, Held{std::move(frame), now_ns, wait_from, previous});
+  held_.emplace(id, Held{std::move(frame), now_ns, wait_from, previous, dropped});
   Poll(now_ns, out);
 }
 
@@ -115,21 +151,31 @@ void Sequencer::Release(int64_t now_ns, std::vector<v1::MeshFrame>* out) {
   }
   Held h = std::move(it->second);
   held_.erase(it);
+  last_ = id;
+  if (h.dropped) {
+    // Settled without publishing: the frames behind it need not wait for it.
+    ++summary_.worker_dropped;
+    return;
+  }
   // The gap notice for clients; the assembler's view is internal to recon.
   h.frame.clear_previous_assembled_frame_id();
-  if (last_) {
-    h.frame.set_previous_frame_id(*last_);
+  if (last_published_) {
+    h.frame.set_previous_frame_id(*last_published_);
   } else {
     h.frame.clear_previous_frame_id();
   }
-  last_ = id;
+  last_published_ = id;
   const double ms = (now_ns - h.arrived_ns) * 1e-6;
   hold_ms_sum_ += ms;
   ++summary_.published;
   summary_.hold_ms_mean = hold_ms_sum_ / static_cast<double>(summary_.published);
   summary_.hold_ms_max = std::max(summary_.hold_ms_max, ms);
   if (h.frame.stats().partial()) ++summary_.partial;
-  if (!h.frame.stats().closed() || !h.frame.stats().manifold()) ++summary_.not_closed;
+  switch (proto::ClassifyHull(h.frame)) {
+    case proto::HullKind::kEmpty: ++summary_.empty; break;
+    case proto::HullKind::kNotClosed: ++summary_.not_closed; break;
+    case proto::HullKind::kClosed: break;
+  }
   h.frame.mutable_times()->set_published_wall_ns(wall_clock_());
   out->push_back(std::move(h.frame));
 }

@@ -35,6 +35,24 @@
 // A frame whose id is not above the last published one arrives too late: it
 // is dropped and counted (publishing it would break the order). Pure logic;
 // time is passed in, sockets live in recon_daemon.h.
+//
+// Drop notices: a worker that takes a ViewSet and builds no mesh from it
+// (stale: older than its max age; failed: too few usable views, an EPVH
+// error) says so (AddDropped / AddDropNoticeMessage; on the socket a
+// geometry-less MeshFrame under the topic kDropNoticeTopic, recon_daemon.h).
+// The notice takes the frame's place in the window: when it reaches the head
+// it is settled like a published frame (the order cursor moves past it)
+// without anything being published, so the frames behind it go at once
+// instead of waiting for a frame that will never come. Its
+// previous_assembled_frame_id chains like a frame's, so a run of dropped
+// frames settles in one go. Counted as `worker_dropped`, not as gaps; the
+// next published frame's previous_frame_id still names the last frame
+// actually published, so clients see the id gap.
+//
+// Empty stage: a mesh with no faces (an actor not yet in view, an empty
+// room) is a valid result, not a broken hull; EPVH reports it as not closed
+// (closed needs faces), so it is counted as `empty`, never as `not_closed`
+// (IsEmptyHull in proto/hull_kind.h).
 #pragma once
 
 #include <cstdint>
@@ -81,7 +99,10 @@ struct SequencerSummary {
   uint64_t restarts = 0;
   uint64_t bad = 0;          // payloads that did not parse or validate
   uint64_t partial = 0;      // published frames built from a partial ViewSet
-  uint64_t not_closed = 0;   // published frames whose mesh was not closed or not manifold
+  uint64_t not_closed = 0;   // published frames whose non-empty mesh was not closed or not manifold
+  uint64_t empty = 0;        // published frames with an empty hull (nothing in view): valid, not "not closed"
+  uint64_t worker_dropped = 0;  // drop notices settled: frames a worker took and built no mesh from
+  uint64_t late_notices = 0;    // drop notices for a frame the sequencer had already moved past
   double wait_ms = 0;        // current wait for a missing predecessor
   size_t held = 0;           // frames in the window now
   double hold_ms_mean = 0;   // time frames spent in the window
@@ -99,6 +120,11 @@ class Sequencer {
   // order, are appended to `out`. Bad input is counted and returned, never thrown.
   Status AddMessage(std::string_view payload, int64_t now_ns, std::vector<v1::MeshFrame>* out);
   void Add(v1::MeshFrame frame, int64_t now_ns, std::vector<v1::MeshFrame>* out);
+  // A worker's drop notice (see the top): frame id, the assembler's previous
+  // frame and the assembled time of the frame it will not deliver. The
+  // message form parses a geometry-less MeshFrame (bad input counted in `bad`).
+  Status AddDropNoticeMessage(std::string_view payload, int64_t now_ns, std::vector<v1::MeshFrame>* out);
+  void AddDropped(const v1::MeshFrame& notice, int64_t now_ns, std::vector<v1::MeshFrame>* out);
   // Releases what the window or the wait limit allows now.
   void Poll(int64_t now_ns, std::vector<v1::MeshFrame>* out);
   // When Poll may next release something, nullopt when nothing is held.
@@ -106,7 +132,9 @@ class Sequencer {
   // Publishes everything held (shutdown).
   void Flush(int64_t now_ns, std::vector<v1::MeshFrame>* out);
 
-  std::optional<uint64_t> last_published() const { return last_; }
+  // The last frame id settled in order: published, or dropped by a worker.
+  std::optional<uint64_t> last_settled() const { return last_; }
+  std::optional<uint64_t> last_published() const { return last_published_; }
   // How long the head now waits for a missing predecessor (see the top).
   int64_t WaitNs() const;
   const SequencerSummary& summary() const { return summary_; }
@@ -117,7 +145,10 @@ class Sequencer {
     int64_t arrived_ns;
     int64_t wait_from_ns;  // the assembled time on the now_ns clock, or arrived_ns (see the top)
     std::optional<uint64_t> previous_assembled;  // the assembler's previous frame (see the top)
+    bool dropped = false;  // a worker's drop notice: settles the id, publishes nothing
   };
+  // The common path of Add and AddDropped.
+  void Insert(v1::MeshFrame frame, bool dropped, int64_t now_ns, std::vector<v1::MeshFrame>* out);
   // Whether the head `id` may go now without waiting for a missing predecessor.
   bool NothingMissingBefore(uint64_t id, const Held& head) const;
   void Release(int64_t now_ns, std::vector<v1::MeshFrame>* out);
@@ -128,7 +159,8 @@ class Sequencer {
 
   std::map<uint64_t, Held> held_;
   std::deque<int64_t> spans_;  // recent recon_end − assembled, ns
-  std::optional<uint64_t> last_;
+  std::optional<uint64_t> last_;            // last settled id (the order cursor)
+  std::optional<uint64_t> last_published_;  // last published id (the clients' gap notice)
   double hold_ms_sum_ = 0;
   SequencerSummary summary_;
 };

@@ -53,7 +53,7 @@ Status WorkerOptions::ReadConfig(const YAML::Node& s, const std::string& where) 
 std::string WorkerSummary::ToString() const {
   std::ostringstream s;
   s << "received " << received << ", built " << built << " (partial " << partial << ", not closed " << not_closed
-    << "), errors " << errors << ", stale " << stale << ", skipped views " << skipped_views << ", coloured " << coloured << " (bad images "
+    << ", empty " << empty << "), errors " << errors << ", stale " << stale << ", skipped views " << skipped_views << ", coloured " << coloured << " (bad images "
     << bad_images << "), encode errors " << encode_errors << ", recon ms mean " << recon_ms_mean << " max "
     << recon_ms_max;
   return s.str();
@@ -75,22 +75,34 @@ Result<Worker> Worker::Create(const std::vector<CameraCalibration>& cameras, con
   return Worker(std::move(by_id), options);
 }
 
-Result<v1::MeshFrame> Worker::ProcessMessage(std::string_view payload) {
+Result<v1::MeshFrame> Worker::ProcessMessage(std::string_view payload, std::optional<v1::MeshFrame>* drop_notice) {
+  if (drop_notice) drop_notice->reset();
   v1::ViewSet set;
   if (Status s = proto::ParseInto(payload, &set); !s.ok()) {
     ++summary_.received;
     ++summary_.errors;
     return s.WithContext("worker: ViewSet");
   }
-  return Process(set);
+  return Process(set, drop_notice);
 }
 
-Result<v1::MeshFrame> Worker::Process(const v1::ViewSet& set) {
+v1::MeshFrame Worker::DropNotice(const v1::ViewSet& set) {
+  v1::MeshFrame notice;
+  notice.set_schema_version(proto::kSchemaVersion);
+  notice.set_frame_id(set.frame_id());
+  if (set.has_previous_frame_id()) notice.set_previous_assembled_frame_id(set.previous_frame_id());
+  notice.mutable_times()->set_assembled_wall_ns(set.assembled_wall_ns());
+  return notice;
+}
+
+Result<v1::MeshFrame> Worker::Process(const v1::ViewSet& set, std::optional<v1::MeshFrame>* drop_notice) {
   ++summary_.received;
+  if (drop_notice) drop_notice->reset();
   if (options_.max_age_ns > 0 && set.assembled_wall_ns() > 0) {
     const int64_t age = WallNanos() - set.assembled_wall_ns();
     if (age > options_.max_age_ns) {
       ++summary_.stale;
+      if (drop_notice) *drop_notice = DropNotice(set);
       return DeadlineExceededError("frame " + std::to_string(set.frame_id()) + ": stale, assembled " +
                                    std::to_string(age / 1'000'000) + " ms ago (max " +
                                    std::to_string(options_.max_age_ns / 1'000'000) + " ms)");
@@ -99,6 +111,7 @@ Result<v1::MeshFrame> Worker::Process(const v1::ViewSet& set) {
   auto r = Build(set);
   if (!r.ok()) {
     ++summary_.errors;
+    if (drop_notice) *drop_notice = DropNotice(set);
     Log("recon")->debug("worker: frame {}: {}", set.frame_id(), r.status().ToString());
   }
   return r;
@@ -217,7 +230,10 @@ Result<v1::MeshFrame> Worker::Build(const v1::ViewSet& set) {
   ++summary_.built;
   if (coloured) ++summary_.coloured;
   if (partial) ++summary_.partial;
-  if (!es.closed || !es.manifold) {
+  if (hull.mesh.num_faces() == 0) {
+    // An empty stage: EPVH says not closed (no faces), but nothing is broken.
+    ++summary_.empty;
+  } else if (!es.closed || !es.manifold) {
     // Reported in the stats and counted, never silently passed on as watertight.
     ++summary_.not_closed;
     Log("recon")->debug("worker: frame {}: hull not closed/manifold: {}", set.frame_id(), es.ToString());

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -97,7 +98,8 @@ struct WorkerSummary {
   uint64_t errors = 0;        // ViewSets that produced no mesh (bad message, too few views, EPVH error)
   uint64_t stale = 0;         // ViewSets older than max_age_ns: dropped unbuilt (not in errors)
   uint64_t partial = 0;       // meshes from a partial set
-  uint64_t not_closed = 0;    // meshes EPVH reports not closed or not manifold
+  uint64_t not_closed = 0;    // non-empty meshes EPVH reports not closed or not manifold
+  uint64_t empty = 0;         // empty hulls (nothing in view): valid, not counted as not closed (proto/hull_kind.h)
   uint64_t skipped_views = 0; // unknown camera, size mismatch, invalid polygons, background learning
   uint64_t coloured = 0;      // meshes with per-vertex colours
   uint64_t bad_images = 0;    // view JPEGs that did not decode or had the wrong size (view gives no colour)
@@ -112,13 +114,21 @@ class Worker {
   // Cameras by id; ids unique and non-empty, sizes known. InvalidArgument otherwise.
   static Result<Worker> Create(const std::vector<CameraCalibration>& cameras, const WorkerOptions& options);
 
-  // Parses, validates and reconstructs one ViewSet payload.
-  Result<v1::MeshFrame> ProcessMessage(std::string_view payload);
+  // Parses, validates and reconstructs one ViewSet payload. When it builds
+  // no mesh from a ViewSet that parsed (stale, too few views, an EPVH error)
+  // and `drop_notice` is given, *drop_notice is set to the notice for the
+  // sequencer (DropNotice below; recon/sequencer.h "Drop notices"); a payload
+  // that does not parse names no frame and gives none.
+  Result<v1::MeshFrame> ProcessMessage(std::string_view payload, std::optional<v1::MeshFrame>* drop_notice = nullptr);
   // Reconstructs one ViewSet: EPVH over the usable views, geometry, stage
   // times (trigger/capture from the views, assembled, recon start/end) and
   // stats. Errors are counted and returned; the worker goes on with the next.
   // A stale ViewSet (max_age_ns) is DeadlineExceeded, counted as stale.
-  Result<v1::MeshFrame> Process(const v1::ViewSet& set);
+  Result<v1::MeshFrame> Process(const v1::ViewSet& set, std::optional<v1::MeshFrame>* drop_notice = nullptr);
+  // The sequencer's notice that `set` will give no mesh: a MeshFrame without
+  // geometry holding the frame id, the assembler's previous frame id and
+  // the assembled time (sent under recon_daemon.h kDropNoticeTopic).
+  static v1::MeshFrame DropNotice(const v1::ViewSet& set);
 
   const WorkerSummary& summary() const { return summary_; }
   const WorkerOptions& options() const { return options_; }

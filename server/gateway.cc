@@ -17,6 +17,7 @@
 #include "core/log.h"
 #include "core/transport.h"
 #include "proto/convert.h"
+#include "proto/hull_kind.h"
 #include "server/client_queue.h"
 #include "server/ws_frame.h"
 
@@ -212,6 +213,7 @@ struct Gateway::Impl {
   std::atomic<uint64_t> mesh_received{0}, track_received{0}, health_received{0}, calibration_received{0},
       malformed{0}, published{0}, ws_clients{0}, ws_accepted{0}, ws_sent{0}, ws_dropped{0}, encode_errors{0},
       mesh_gaps{0}, mesh_gap_frames{0};
+  std::atomic<uint64_t> mesh_by_hull[3] = {};  // by proto::HullKind
   RateMeter mesh_rate, track_rate, health_rate, ws_send_rate;
   Histogram* ws_queue_wait = nullptr;     // enqueue → write complete, s
   Histogram* encode_seconds[3] = {};      // per encoding
@@ -554,6 +556,13 @@ void Gateway::Impl::RegisterMetrics() {
   m.AddCallbackGauge("hullcast_gateway_mesh_gap_frames_total",
                      "Mesh frames dropped upstream (recon), from MeshFrame.previous_frame_id.", {},
                      [this] { return double(mesh_gap_frames.load()); });
+  for (auto [kind, name] : {std::pair{proto::HullKind::kClosed, "closed"}, std::pair{proto::HullKind::kNotClosed, "not_closed"},
+                             std::pair{proto::HullKind::kEmpty, "empty"}}) {
+    m.AddCallbackGauge("hullcast_gateway_mesh_frames_total",
+                       "Mesh frames received by hull: closed and manifold, not closed or not manifold, or empty "
+                       "(nothing in view, a valid result).",
+                       {{"hull", name}}, [c = &mesh_by_hull[int(kind)]] { return double(c->load()); });
+  }
   ws_queue_wait = m.GetHistogram("hullcast_gateway_ws_send_seconds",
                                  "Time from fan-out to the end of the WebSocket write, per client message.", {},
                                  LatencyBucketsSeconds());
@@ -621,6 +630,7 @@ void Gateway::Impl::HandleMessage(const std::string& stream, transport::Received
     if (!frame.ok()) return reject(frame.status());
     if (auto st = proto::ValidateMeshGeometry(frame.value()); !st.ok()) return reject(st);
     mesh_received.fetch_add(1);
+    mesh_by_hull[int(proto::ClassifyHull(frame.value()))].fetch_add(1);
     mesh_rate.Tick(now_mono);
     const auto& t = frame.value().times();
     if (t.published_wall_ns() > 0) published_to_gateway->Observe((received_wall - t.published_wall_ns()) * 1e-9);
@@ -894,6 +904,8 @@ GatewayCounters Gateway::counters() const {
   c.encode_errors = impl_->encode_errors;
   c.mesh_gaps = impl_->mesh_gaps;
   c.mesh_gap_frames = impl_->mesh_gap_frames;
+  c.mesh_not_closed = impl_->mesh_by_hull[int(proto::HullKind::kNotClosed)];
+  c.mesh_empty = impl_->mesh_by_hull[int(proto::HullKind::kEmpty)];
   return c;
 }
 

@@ -129,6 +129,9 @@ struct GatewayCounters {
   // Gap notices: mesh frames whose previous_frame_id says frames were dropped
   // upstream right before them, and how many frames that was in total.
   uint64_t mesh_gaps = 0, mesh_gap_frames = 0;
+  // Mesh frames by hull (proto/hull_kind.h): a non-empty mesh not closed or
+  // not manifold, and an empty hull (nothing in view), which is valid.
+  uint64_t mesh_not_closed = 0, mesh_empty = 0;
 };
 
 class Gateway {

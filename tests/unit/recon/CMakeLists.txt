@@ -15,7 +15,7 @@ hullcast_add_test(NAME recon_epvh_dino_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/
 hullcast_add_test(NAME recon_epvh_stress_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/epvh_stress_test.cc
                   LIBS hullcast_recon_test_support LABEL unit TIMEOUT 600)
 # Live roles (assembler, worker, sequencer): logic without sockets.
-foreach(name assembler assembler_dispatch sequencer worker recon_daemon)
+foreach(name assembler assembler_dispatch sequencer sequencer_daemon worker recon_daemon)
   hullcast_add_test(NAME recon_${name}_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc
                     LIBS hullcast_recon_test_support hullcast_proto LABEL unit)
 endforeach()

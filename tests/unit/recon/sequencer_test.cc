@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -321,6 +322,142 @@ TEST(Sequencer, PublishedFramesNameTheirPredecessor) {
   EXPECT_EQ(out[1].previous_frame_id(), 3u);
   EXPECT_EQ(out[2].previous_frame_id(), 4u);
   for (const auto& m : out) EXPECT_FALSE(m.has_previous_assembled_frame_id());
+}
+
+// A worker's drop notice (stale or failed ViewSet) settles the frame: the
+// frames behind it go at once instead of waiting for a frame that never
+// comes, nothing is published for it, and the next frame names the last one
+// actually published.
+v1::MeshFrame Notice(uint64_t id, std::optional<uint64_t> previous_assembled = std::nullopt) {
+  v1::MeshFrame m;
+  m.set_schema_version(proto::kSchemaVersion);
+  m.set_frame_id(id);
+  if (previous_assembled) m.set_previous_assembled_frame_id(*previous_assembled);
+  return m;
+}
+
+TEST(Sequencer, DropNoticeReleasesTheFramesBehindItAtOnce) {
+  Sequencer s(Options(8, 1000));
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(1), 0, &out);
+  s.Poll(1000 * kMs, &out);
+  s.Add(Mesh(2), 1001 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(1u, 2u));
+  // 4 and 5 finished while 3 is still in a worker: they wait for it.
+  s.Add(Mesh(4), 1002 * kMs, &out);
+  s.Add(Mesh(5), 1003 * kMs, &out);
+  s.Poll(1500 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(1u, 2u));
+  EXPECT_EQ(s.summary().held, 2u);
+  // The worker gives 3 up: 4 and 5 go now, 500 ms before the wait ends.
+  s.AddDropped(Notice(3), 1500 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(1u, 2u, 4u, 5u));
+  EXPECT_EQ(out[2].previous_frame_id(), 2u);  // clients see that 3 is missing
+  EXPECT_EQ(out[3].previous_frame_id(), 4u);
+  EXPECT_EQ(s.summary().worker_dropped, 1u);
+  EXPECT_EQ(s.summary().gaps, 0u);  // not skipped by a wait: settled
+  EXPECT_EQ(s.summary().published, 4u);
+  EXPECT_EQ(s.summary().received, 4u);  // notices are not frames
+  EXPECT_EQ(s.last_settled(), std::optional<uint64_t>(5));
+  EXPECT_EQ(s.last_published(), std::optional<uint64_t>(5));
+  EXPECT_FALSE(s.NextDeadline().has_value());
+  // A notice ahead of its successors settles at once (it is the successor):
+  // the next frame does not wait either.
+  s.AddDropped(Notice(6), 1600 * kMs, &out);
+  EXPECT_EQ(s.last_settled(), std::optional<uint64_t>(6));
+  EXPECT_EQ(s.last_published(), std::optional<uint64_t>(5));
+  s.Add(Mesh(7), 1601 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(1u, 2u, 4u, 5u, 7u));
+  EXPECT_EQ(out[4].previous_frame_id(), 5u);
+  EXPECT_EQ(s.summary().worker_dropped, 2u);
+}
+
+// A notice carries the assembler's previous frame like a MeshFrame does, so
+// a run of dropped frames after ids the assembler never emitted settles in
+// one go; a notice behind a gap waits like a frame.
+TEST(Sequencer, DropNoticesChainThroughTheAssemblersPreviousFrame) {
+  Sequencer s(Options(8, 250));
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(10), 0, &out);
+  s.Poll(250 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(10u));
+  // 11 dropped by the assembler; 12 and 13 dropped by workers; 14 built.
+  v1::MeshFrame m14 = Mesh(14);
+  m14.set_previous_assembled_frame_id(13);
+  s.Add(m14, 260 * kMs, &out);
+  s.AddDropped(Notice(13, 12), 261 * kMs, &out);
+  EXPECT_THAT(Ids(out), ElementsAre(10u));  // 12 may still come
+  s.AddDropped(Notice(12, 10), 262 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(10u, 14u));
+  EXPECT_EQ(out[1].previous_frame_id(), 10u);
+  EXPECT_EQ(s.summary().worker_dropped, 2u);
+  EXPECT_EQ(s.summary().gaps, 1u);
+  EXPECT_EQ(s.summary().known_gaps, 1u);
+  // A notice behind a real gap (15 lost with a worker) waits for 15 like a
+  // frame would, then settles; 17 goes with it.
+  s.AddDropped(Notice(16, 15), 300 * kMs, &out);
+  v1::MeshFrame m17 = Mesh(17);
+  m17.set_previous_assembled_frame_id(16);
+  s.Add(m17, 301 * kMs, &out);
+  EXPECT_EQ(out.size(), 2u);
+  EXPECT_EQ(s.NextDeadline(), std::optional<int64_t>(550 * kMs));
+  s.Poll(550 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(10u, 14u, 17u));
+  EXPECT_EQ(out[2].previous_frame_id(), 14u);
+  EXPECT_EQ(s.summary().gaps, 2u);
+  EXPECT_EQ(s.summary().worker_dropped, 3u);
+}
+
+// Notices that come too late, twice, or malformed are counted, never published.
+TEST(Sequencer, LateDuplicateAndBadDropNotices) {
+  Sequencer s(Options(8, 100));
+  std::vector<v1::MeshFrame> out;
+  s.Add(Mesh(1), 0, &out);
+  s.Poll(100 * kMs, &out);
+  s.Add(Mesh(3), 110 * kMs, &out);
+  s.Poll(210 * kMs, &out);  // gave up waiting for 2
+  ASSERT_THAT(Ids(out), ElementsAre(1u, 3u));
+  s.AddDropped(Notice(2), 220 * kMs, &out);
+  EXPECT_EQ(s.summary().late_notices, 1u);
+  EXPECT_EQ(s.summary().worker_dropped, 0u);
+  s.Add(Mesh(5), 230 * kMs, &out);
+  s.AddDropped(Notice(5), 231 * kMs, &out);  // 5 is held already
+  EXPECT_EQ(s.summary().duplicates, 1u);
+  EXPECT_TRUE(s.AddDropNoticeMessage(Notice(4).SerializeAsString(), 232 * kMs, &out).ok());
+  ASSERT_THAT(Ids(out), ElementsAre(1u, 3u, 5u));
+  EXPECT_EQ(s.summary().worker_dropped, 1u);
+  // Garbage, a wrong schema version, or a notice with geometry: bad.
+  EXPECT_FALSE(s.AddDropNoticeMessage("\xff", 240 * kMs, &out).ok());
+  v1::MeshFrame old = Notice(6);
+  old.set_schema_version(99);
+  EXPECT_FALSE(s.AddDropNoticeMessage(old.SerializeAsString(), 241 * kMs, &out).ok());
+  EXPECT_FALSE(s.AddDropNoticeMessage(Mesh(6).SerializeAsString(), 242 * kMs, &out).ok());
+  EXPECT_EQ(s.summary().bad, 3u);
+  EXPECT_EQ(s.last_settled(), std::optional<uint64_t>(5));
+  EXPECT_EQ(out.size(), 3u);
+}
+
+// An empty hull (nothing in view) is a valid frame: counted as empty, not as
+// not closed, although EPVH's closed flag is false for it.
+TEST(Sequencer, EmptyHullsAreCountedApartFromNotClosedOnes) {
+  Sequencer s(Options(8, 100));
+  std::vector<v1::MeshFrame> out;
+  v1::MeshFrame empty;
+  empty.set_schema_version(proto::kSchemaVersion);
+  empty.set_frame_id(1);
+  empty.mutable_stats()->set_closed(false);
+  empty.mutable_stats()->set_manifold(true);
+  s.Add(empty, 0, &out);
+  s.Poll(100 * kMs, &out);
+  v1::MeshFrame open = Mesh(2);
+  open.mutable_stats()->set_closed(false);
+  s.Add(open, 101 * kMs, &out);
+  s.Add(Mesh(3), 102 * kMs, &out);
+  ASSERT_THAT(Ids(out), ElementsAre(1u, 2u, 3u));
+  EXPECT_EQ(s.summary().empty, 1u);
+  EXPECT_EQ(s.summary().not_closed, 1u);
+  EXPECT_EQ(s.summary().published, 3u);
+  EXPECT_NE(s.summary().ToString().find("empty 1"), std::string::npos);
 }
 
 }  // namespace

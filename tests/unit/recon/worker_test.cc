@@ -196,14 +196,27 @@ TEST_F(WorkerTest, StaleViewSetIsDroppedAndCounted) {
   ASSERT_TRUE(worker.ok());
   v1::ViewSet old = Set();
   old.set_assembled_wall_ns(WallNanos() - 10'000'000'000);  // 10 s ago
-  auto r = worker->Process(old);
+  old.set_previous_frame_id(5);
+  std::optional<v1::MeshFrame> notice;
+  auto r = worker->Process(old, &notice);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kDeadlineExceeded);
   EXPECT_EQ(worker->summary().stale, 1u);
   EXPECT_EQ(worker->summary().errors, 0u);
+  // The sequencer hears of it (recon/sequencer.h "Drop notices"): a
+  // geometry-less MeshFrame with the id, the assembler's previous frame and
+  // the assembled time.
+  ASSERT_TRUE(notice.has_value());
+  EXPECT_EQ(notice->frame_id(), 7u);
+  EXPECT_EQ(notice->previous_assembled_frame_id(), 5u);
+  EXPECT_EQ(notice->times().assembled_wall_ns(), old.assembled_wall_ns());
+  EXPECT_EQ(notice->faces_size(), 0);
+  EXPECT_EQ(notice->vertices_size(), 0);
+  EXPECT_TRUE(proto::Validate(*notice).ok());
   v1::ViewSet fresh = Set();
   fresh.set_assembled_wall_ns(WallNanos());
-  EXPECT_TRUE(worker->Process(fresh).ok());
+  EXPECT_TRUE(worker->Process(fresh, &notice).ok());
+  EXPECT_FALSE(notice.has_value());  // built: no notice
   EXPECT_EQ(worker->summary().built, 1u);
   o.max_age_ns = -1;
   EXPECT_FALSE(Worker::Create(*calibration_, o).ok());
@@ -212,7 +225,10 @@ TEST_F(WorkerTest, StaleViewSetIsDroppedAndCounted) {
 TEST_F(WorkerTest, BadInputIsAnErrorAndTheWorkerGoesOn) {
   auto worker = Worker::Create(*calibration_, {});
   ASSERT_TRUE(worker.ok());
-  EXPECT_FALSE(worker->ProcessMessage(std::string("\x1a\xff\xff\xff\xff\x0f", 6)).ok());
+  std::optional<v1::MeshFrame> notice = v1::MeshFrame();
+  // A payload that does not parse names no frame: no notice.
+  EXPECT_FALSE(worker->ProcessMessage(std::string("\x1a\xff\xff\xff\xff\x0f", 6), &notice).ok());
+  EXPECT_FALSE(notice.has_value());
   v1::ViewSet inconsistent = Set({2});
   inconsistent.set_partial(false);  // missing cameras but not partial: invalid
   EXPECT_FALSE(worker->Process(inconsistent).ok());
@@ -220,11 +236,37 @@ TEST_F(WorkerTest, BadInputIsAnErrorAndTheWorkerGoesOn) {
   one.set_schema_version(proto::kSchemaVersion);
   one.set_frame_id(7);
   *one.add_views() = (*frames_)[0];
-  EXPECT_FALSE(worker->Process(one).ok());  // one view: below min_views
+  one.set_previous_frame_id(6);
+  EXPECT_FALSE(worker->ProcessMessage(one.SerializeAsString(), &notice).ok());  // one view: below min_views
+  ASSERT_TRUE(notice.has_value());  // a failed frame: the sequencer need not wait for it
+  EXPECT_EQ(notice->frame_id(), 7u);
+  EXPECT_EQ(notice->previous_assembled_frame_id(), 6u);
   EXPECT_EQ(worker->summary().errors, 3u);
   EXPECT_TRUE(worker->Process(Set()).ok());
   EXPECT_EQ(worker->summary().received, 4u);
   EXPECT_EQ(worker->summary().built, 1u);
+}
+
+// An empty stage (every view sees nothing: an actor not yet in view) is a
+// valid, empty mesh; EPVH's closed flag is false for it, but the worker
+// counts it as empty, not as not closed.
+TEST_F(WorkerTest, EmptyStageIsCountedAsEmptyNotAsNotClosed) {
+  auto worker = Worker::Create(*calibration_, {});
+  ASSERT_TRUE(worker.ok());
+  v1::ViewSet nothing = Set();
+  for (auto& v : *nothing.mutable_views()) v.clear_polygons();
+  std::optional<v1::MeshFrame> notice;
+  auto mesh = worker->Process(nothing, &notice);
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  EXPECT_FALSE(notice.has_value());
+  EXPECT_EQ(mesh->faces_size(), 0);
+  EXPECT_FALSE(mesh->stats().closed());  // EPVH's flag travels unchanged
+  EXPECT_EQ(worker->summary().built, 1u);
+  EXPECT_EQ(worker->summary().empty, 1u);
+  EXPECT_EQ(worker->summary().not_closed, 0u);
+  ASSERT_TRUE(worker->Process(Set()).ok());
+  EXPECT_EQ(worker->summary().empty, 1u);
+  EXPECT_NE(worker->summary().ToString().find("empty 1"), std::string::npos);
 }
 
 // Finishing in the live path: two spheres of different colours seen by 8

@@ -210,6 +210,46 @@ TEST(GatewayGaps, GapNoticeBeforeAFrameAfterUpstreamDrops) {
   EXPECT_THAT(metrics.body, HasSubstr("hullcast_gateway_mesh_gap_frames_total 3\n"));
 }
 
+// Mesh frames are counted by hull: an empty one (nothing in view, EPVH's
+// closed flag false) is not a "not closed" one (proto/hull_kind.h).
+TEST(GatewayHulls, EmptyHullsAreCountedApartFromNotClosedOnes) {
+  auto pub = transport::Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*");
+  ASSERT_TRUE(pub.ok());
+  std::optional<zmq::socket_t> upstream(std::move(pub).value());
+  GatewayOptions o;
+  o.mesh_endpoint = transport::LastEndpoint(*upstream);
+  o.track_endpoint.clear();
+  o.health_endpoint.clear();
+  o.client_pub.clear();
+  o.http_port = 0;
+  o.io_threads = 1;
+  auto gw = Gateway::Start(o);
+  ASSERT_TRUE(gw.ok()) << gw.status().ToString();
+  std::unique_ptr<Gateway> gateway = std::move(gw).value();
+  const TriangleMesh mesh = testing::SyntheticBody(0, 8, 8);
+  // Slow joiner: closed frames until one arrives.
+  uint64_t id = 0;
+  ASSERT_TRUE(PollUntil(std::chrono::seconds(10), [&] {
+    EXPECT_TRUE(transport::Send(*upstream, "mesh", testing::SyntheticMeshFrame(++id, WallNanos(), mesh)).ok());
+    return gateway->counters().mesh_received > 0;
+  }));
+  const uint64_t closed = gateway->counters().mesh_received;
+  proto::v1::MeshFrame empty = testing::SyntheticMeshFrame(++id, WallNanos(), TriangleMesh());
+  empty.mutable_stats()->set_closed(false);
+  proto::v1::MeshFrame open = testing::SyntheticMeshFrame(++id, WallNanos(), mesh);
+  open.mutable_stats()->set_manifold(false);
+  ASSERT_TRUE(transport::Send(*upstream, "mesh", empty).ok());
+  ASSERT_TRUE(transport::Send(*upstream, "mesh", empty).ok());
+  ASSERT_TRUE(transport::Send(*upstream, "mesh", open).ok());
+  ASSERT_TRUE(PollUntil(std::chrono::seconds(5), [&] { return gateway->counters().mesh_received == closed + 3; }));
+  EXPECT_EQ(gateway->counters().mesh_empty, 2u);
+  EXPECT_EQ(gateway->counters().mesh_not_closed, 1u);
+  auto metrics = HttpRequest(gateway->http_port(), "GET", "/metrics");
+  EXPECT_THAT(metrics.body, HasSubstr("hullcast_gateway_mesh_frames_total{hull=\"empty\"} 2\n"));
+  EXPECT_THAT(metrics.body, HasSubstr("hullcast_gateway_mesh_frames_total{hull=\"not_closed\"} 1\n"));
+  EXPECT_THAT(metrics.body, HasSubstr("hullcast_gateway_mesh_frames_total{hull=\"closed\"} " + std::to_string(closed) + "\n"));
+}
+
 TEST(GatewayOptions, FromConfigAndValidation) {
   auto config = DefaultStudioConfig();
   auto o = GatewayOptions::FromConfig(config);
