@@ -97,6 +97,10 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "calibration", where, &o.calibration));
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
+  // One switch for oneTBB inside a frame: EPVH and the colour pass (its
+  // JPEG decodes and per-vertex visibility), so a room that runs its
+  // workers serial (many worker processes on few cores) runs them fully serial.
+  o.worker.colour_options.parallel = o.worker.epvh.parallel;
   HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_wait", where, &o.sequencer.adaptive_wait));
   // The live assembler adapts its deadline to the cameras' arrival spread
   // (recon/assembler.h) over the last 4 s of frames; deadline_ms is its cap.

@@ -73,7 +73,7 @@ inline constexpr const char* kDropNoticeTopic = "dropped";
 //     push_queue: 4            # ViewSets waiting in the assembler while every worker is busy
 //     calibration: ""          # studio calibration file; default: the top-level `calibration`
 //     summary_interval_s: 10   # period of the summary log lines (0 = none)
-//     epvh_parallel: true      # oneTBB inside a frame
+//     epvh_parallel: true      # oneTBB inside a frame (EPVH and the colour pass)
 //     colour, encoding, draco_position_bits, draco_speed: the worker's keys (recon/worker.h)
 struct ReconOptions {
   int workers = 2;

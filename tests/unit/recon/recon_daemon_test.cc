@@ -65,6 +65,7 @@ TEST(ReconOptions, SectionKeysAreRead) {
   EXPECT_EQ(o->calibration, "cal.yaml");
   EXPECT_EQ(o->summary_interval_s, 0.0);
   EXPECT_FALSE(o->worker.epvh.parallel);
+  EXPECT_FALSE(o->worker.colour_options.parallel);
   EXPECT_EQ(o->assembler.absent_after_frames, 4u);
   EXPECT_EQ(o->worker.max_age_ns, 0);
   EXPECT_FALSE(ReconOptions::FromConfig(WithRecon("recon:\n  max_age_ms: -1\n")).ok());
