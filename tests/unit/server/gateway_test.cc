@@ -233,7 +233,6 @@ TEST(GatewayHulls, EmptyHullsAreCountedApartFromNotClosedOnes) {
     EXPECT_TRUE(transport::Send(*upstream, "mesh", testing::SyntheticMeshFrame(++id, WallNanos(), mesh)).ok());
     return gateway->counters().mesh_received > 0;
   }));
-  const uint64_t closed = gateway->counters().mesh_received;
   proto::v1::MeshFrame empty = testing::SyntheticMeshFrame(++id, WallNanos(), TriangleMesh());
   empty.mutable_stats()->set_closed(false);
   proto::v1::MeshFrame open = testing::SyntheticMeshFrame(++id, WallNanos(), mesh);
@@ -241,7 +240,11 @@ TEST(GatewayHulls, EmptyHullsAreCountedApartFromNotClosedOnes) {
   ASSERT_TRUE(transport::Send(*upstream, "mesh", empty).ok());
   ASSERT_TRUE(transport::Send(*upstream, "mesh", empty).ok());
   ASSERT_TRUE(transport::Send(*upstream, "mesh", open).ok());
-  ASSERT_TRUE(PollUntil(std::chrono::seconds(5), [&] { return gateway->counters().mesh_received == closed + 3; }));
+  // One PUB, in order: once the last (not closed) frame is in, so is every
+  // frame before it, whatever the slow-joiner loop left in flight.
+  ASSERT_TRUE(PollUntil(std::chrono::seconds(10), [&] { return gateway->counters().mesh_not_closed > 0; }));
+  const uint64_t closed = gateway->counters().mesh_received - 3;
+  EXPECT_GT(closed, 0u);
   EXPECT_EQ(gateway->counters().mesh_empty, 2u);
   EXPECT_EQ(gateway->counters().mesh_not_closed, 1u);
   auto metrics = HttpRequest(gateway->http_port(), "GET", "/metrics");
