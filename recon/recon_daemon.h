@@ -49,6 +49,12 @@
 
 namespace hullcast::recon {
 
+// Worker → sequencer topics: a built MeshFrame goes under "mesh"; a ViewSet a
+// worker took and built nothing from (stale, failed) gives a drop notice, a
+// MeshFrame without geometry, under kDropNoticeTopic, so the sequencer does
+// not hold later frames waiting for it (recon/sequencer.h "Drop notices").
+inline constexpr const char* kDropNoticeTopic = "dropped";
+
 // The studio config's `recon:` section. Every key is optional:
 //
 //   recon:
@@ -67,7 +73,7 @@ namespace hullcast::recon {
 //     push_queue: 4            # ViewSets waiting in the assembler while every worker is busy
 //     calibration: ""          # studio calibration file; default: the top-level `calibration`
 //     summary_interval_s: 10   # period of the summary log lines (0 = none)
-//     epvh_parallel: true      # oneTBB inside a frame
+//     epvh_parallel: true      # oneTBB inside a frame (EPVH and the colour pass)
 //     colour, encoding, draco_position_bits, draco_speed: the worker's keys (recon/worker.h)
 struct ReconOptions {
   int workers = 2;
@@ -172,6 +178,7 @@ class WorkerDaemon {
   zmq::socket_t dealer_;
   transport::LiveSender push_;
   uint64_t finished_ = 0;  // ViewSets taken off the socket (built, stale or bad)
+  uint64_t drop_notices_ = 0;  // sent to the sequencer for frames built into nothing
   mutable std::mutex mu_;
   WorkerSummary snapshot_;
 };
