@@ -25,17 +25,29 @@ void VisibilityOracle::SetViewpoint(const Eigen::Vector3d& viewpoint) {
   viewpoint_ = viewpoint;
   // Linear search: a frame has a few hundred viewpoints at most and this runs
   // once per visible volume, against thousands of ring tests per volume.
-  for (auto& [p, state] : cache_) {
-    if (p == viewpoint) {
-      state_ = &state;
+  for (ViewState& v : cache_) {
+    if (v.viewpoint == viewpoint) {
+      state_ = &v.state;
+      node_answers_ = &v.node_answers;
       ++reused_;
       return;
     }
   }
   const size_t n = mesh_.num_vertices();
   if ((cache_.size() + 1) * std::max<size_t>(n, 1) > kMaxCacheBytes) cache_.clear();
-  cache_.emplace_back(viewpoint, std::vector<uint8_t>(n, kUnknown));
-  state_ = &cache_.back().second;
+  cache_.push_back({viewpoint, std::vector<uint8_t>(n, kUnknown), {}});
+  state_ = &cache_.back().state;
+  node_answers_ = &cache_.back().node_answers;
+}
+
+size_t VisibilityOracle::CountBlockedNode(uint32_t node, const std::vector<uint32_t>& ring, size_t enough) {
+  auto& answers = *node_answers_;
+  if (answers.size() <= node) answers.resize(static_cast<size_t>(node) + 1, {-1, -1});
+  const int64_t e = enough == SIZE_MAX ? -1 : static_cast<int64_t>(enough);
+  if (answers[node].second >= 0 && answers[node].first == e) return static_cast<size_t>(answers[node].second);
+  const size_t count = CountBlocked(ring, enough);
+  answers[node] = {e, static_cast<int64_t>(count)};
+  return count;
 }
 
 bool VisibilityOracle::Blocked(uint32_t vertex) {
@@ -135,7 +147,7 @@ VisibleVolume ComputeVisibleVolume(const MedialGraph& graph, const TriangleMesh&
     if (x != viewpoint) {
       const auto& ring = graph.rings[x];
       const double allowed_hidden = options.max_blocked_fraction * static_cast<double>(ring.size());
-      const size_t hidden = oracle.CountBlocked(ring, static_cast<size_t>(std::floor(allowed_hidden)));
+      const size_t hidden = oracle.CountBlockedNode(x, ring, static_cast<size_t>(std::floor(allowed_hidden)));
       if (static_cast<double>(hidden) > allowed_hidden) {
         ++vv.occluded;
         vv.distance[x] = std::numeric_limits<double>::infinity();

@@ -36,6 +36,11 @@ class VisibilityOracle {
   // the count of those is returned without casting rays for the rest (the
   // caller only asks whether the count exceeds `enough`).
   size_t CountBlocked(const std::vector<uint32_t>& ring, size_t enough = SIZE_MAX);
+  // The same for the ring of medial node `node`, whose answer (with this
+  // `enough`) is kept per viewpoint: a viewpoint grown again inside another
+  // parent volume (a tip of several volumes) then reads the answer instead
+  // of walking the ring's vertices again.
+  size_t CountBlockedNode(uint32_t node, const std::vector<uint32_t>& ring, size_t enough);
   bool Blocked(uint32_t vertex);
   size_t rays() const { return rays_; }
   size_t viewpoints_reused() const { return reused_; }
@@ -50,9 +55,16 @@ class VisibilityOracle {
   double margin_;
   Eigen::Vector3d viewpoint_ = Eigen::Vector3d::Zero();
   // Per viewpoint (exact coordinates: a viewpoint is a medial node): per
-  // vertex kUnknown / kVisible / kHidden.
-  std::vector<std::pair<Eigen::Vector3d, std::vector<uint8_t>>> cache_;
+  // vertex kUnknown / kVisible / kHidden, and per node the (enough, count)
+  // answered for its ring (count -1: not asked yet).
+  struct ViewState {
+    Eigen::Vector3d viewpoint;
+    std::vector<uint8_t> state;
+    std::vector<std::pair<int64_t, int64_t>> node_answers;
+  };
+  std::vector<ViewState> cache_;
   std::vector<uint8_t>* state_ = nullptr;
+  std::vector<std::pair<int64_t, int64_t>>* node_answers_ = nullptr;
   std::vector<uint32_t> pending_;
   std::vector<Eigen::Vector3d> targets_, chunk_;
   std::vector<uint8_t> result_;
