@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 namespace hullcast::tracking {
 
@@ -186,6 +187,10 @@ class MeshEditor {
     alive_f_.assign(k, 1);
     vfaces_.Remap(remap);
   }
+
+  ~MeshEditor() { ws_.in_use = false; }
+  MeshEditor(const MeshEditor&) = delete;
+  MeshEditor& operator=(const MeshEditor&) = delete;
 
   size_t locked() const { return static_cast<size_t>(std::count(locked_.begin(), locked_.end(), 1)); }
 
@@ -641,14 +646,24 @@ class MeshEditor {
     std::vector<std::pair<uint32_t, uint32_t>> edges;
     std::vector<Eigen::Vector3d> normal, next;
     std::vector<uint32_t> scratch;
+    bool in_use = false;
   };
-  static Workspace& ThreadWorkspace() {
+  // The thread's workspace, or a private one when an editor of this thread
+  // already holds it (editors are not nested today; this keeps it safe).
+  static Workspace& AcquireWorkspace(std::unique_ptr<Workspace>& own) {
     thread_local Workspace workspace;
-    return workspace;
+    Workspace* w = &workspace;
+    if (w->in_use) {
+      own = std::make_unique<Workspace>();
+      w = own.get();
+    }
+    w->in_use = true;
+    return *w;
   }
 
   const double min_normal_cosine_;
-  Workspace& ws_ = ThreadWorkspace();
+  std::unique_ptr<Workspace> own_workspace_;
+  Workspace& ws_ = AcquireWorkspace(own_workspace_);
   std::vector<Eigen::Vector3d>& pos_ = ws_.pos;
   std::vector<Face>& faces_ = ws_.faces;
   std::vector<uint8_t>& alive_f_ = ws_.alive_f;
