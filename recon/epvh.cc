@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -317,17 +319,20 @@ struct PairBins {
   epvh::EpipolarBins bins;
 };
 
-void BuildPairBins(const Cam& cj, const Eigen::Vector3d& Ci, PairBins& pb, std::atomic<size_t>& collinear) {
+// The epipole of the pair (cheap, for every pair in Prepare).
+void SetPairEpipole(const Cam& cj, const Eigen::Vector3d& Ci, PairBins& pb) {
   const Eigen::Vector3d E = cj.P * Ci.homogeneous();
   pb.E = E;
   const double scale = std::abs(E.x()) + std::abs(E.y()) + std::abs(E.z());
-  if (!(std::abs(E.z()) > 1e-12 * scale)) {
-    pb.finite = false;
-    return;
-  }
-  pb.finite = true;
+  pb.finite = std::abs(E.z()) > 1e-12 * scale;
+}
+
+// The epipolar index of a pair with a finite epipole (by the first ray that
+// needs it, Hull::ViewingEdges).
+void BuildPairBins(const Cam& cj, PairBins& pb, std::atomic<size_t>& collinear) {
+  if (!pb.finite) return;
   size_t on_line = 0;
-  epvh::BuildEpipolarBins(cj.pts, cj.next_local, cj.face_begin, E.head<2>() / E.z(), pb.bins, on_line);
+  epvh::BuildEpipolarBins(cj.pts, cj.next_local, cj.face_begin, pb.E.head<2>() / pb.E.z(), pb.bins, on_line);
   if (on_line) collinear.fetch_add(on_line, std::memory_order_relaxed);
 }
 
@@ -498,6 +503,8 @@ class Hull {
   std::vector<Cam> cams_;
   std::vector<Face> faces_;
   std::vector<PairBins> bins_;  // [i * N + j]
+  // bins_[ij].bins is built once, by the first ray of camera i that needs it.
+  std::unique_ptr<std::once_flag[]> bins_once_;
   std::vector<uint32_t> clip_cams_;  // used cameras with faces: the cones a walk can leave
   // [i * N + k]: the order in which the rays of camera i are clipped by the
   // other cameras, closest viewing directions first.
@@ -602,12 +609,15 @@ void Hull::Prepare() {
     }
   }
   bins_.resize(n * n);
-  ParallelFor(opt_.parallel, n * n, 4, [&](size_t ij) {
+  bins_once_ = std::make_unique<std::once_flag[]>(n * n);
+  for (size_t ij = 0; ij < n * n; ++ij) {
     const size_t i = ij / n, j = ij % n;
-    if (i == j || !cams_[i].used || !cams_[j].used || cams_[i].face_begin == cams_[i].face_end) return;
-    BuildPairBins(cams_[j], cams_[i].C, bins_[ij], collinear_);
+    if (i == j || !cams_[i].used || !cams_[j].used || cams_[i].face_begin == cams_[i].face_end) continue;
+    SetPairEpipole(cams_[j], cams_[i].C, bins_[ij]);
+  }
+  ParallelFor(opt_.parallel, n, 1, [&](size_t c) {
+    BuildGrid(faces_, cams_[c].face_begin, cams_[c].face_end, opt_, cams_[c].grid);
   });
-  ParallelFor(opt_.parallel, n, 1, [&](size_t c) { BuildGrid(faces_, cams_[c].face_begin, cams_[c].face_end, opt_, cams_[c].grid); });
   for (size_t ij = 0; ij < n * n; ++ij) {
     const size_t i = ij / n, j = ij % n;
     if (i != j && cams_[i].used && cams_[j].used && cams_[j].face_begin != cams_[j].face_end && !bins_[ij].finite &&
@@ -625,30 +635,46 @@ void Hull::ViewingEdges() {
     const Face& F = faces_[f];
     const Cam& ci = cams_[F.cam];
     const Eigen::Vector3d D = ci.Direction(F.a);  // ray of the contour vertex at the start of face f
-    // Per-thread buffers: no allocation per ray once warm.
-    thread_local std::vector<Interval> cur, next, mine;
-    thread_local std::vector<RayCrossing> xs;
-    cur.assign(1, Interval{{0.0, kNone}, {kInf, kNone}});
+    // Per-thread buffers used through raw pointers and counts (no allocation
+    // per ray once warm, no per-element capacity checks): the current pieces
+    // of the ray, camera j's inside intervals, their intersection, and j's
+    // crossings. Each grows before a step that could overflow it.
+    thread_local std::vector<Interval> cur_buf(8), next_buf(8), mine_buf(8);
+    thread_local std::vector<RayCrossing> xs_buf(32);
+    auto ensure = [](auto& v, size_t k) {
+      if (v.size() < k) v.resize(std::max(k, 2 * v.size()));
+    };
+    Interval* cur = cur_buf.data();
+    size_t ncur = 1;
+    cur[0] = Interval{{0.0, kNone}, {kInf, kNone}};
     size_t collinear = 0, parallel = 0;
+    const Eigen::Vector3d& Ci = ci.C;
     const uint32_t* order = ray_order_.data() + size_t(F.cam) * n;
-    for (size_t jj = 0; jj < n && !cur.empty(); ++jj) {
+    for (size_t jj = 0; jj < n && ncur > 0; ++jj) {
       const size_t j = order[jj];
       const Cam& cj = cams_[j];
       if (j == F.cam || !cj.used) continue;
       if (cj.face_begin == cj.face_end) {  // a used view without faces sees nothing: empty cone
         if (cj.complement) continue;         // (a complement cone without faces is everything)
-        cur.clear();
+        ncur = 0;
         break;
       }
-      const PairBins& pb = bins_[F.cam * n + j];
+      const size_t ij = F.cam * n + j;
+      const PairBins& pb = bins_[ij];
       const Eigen::Vector3d& E = pb.E;
       const Eigen::Vector3d A = cj.P.leftCols<3>() * D;
       if (E.z() <= 0 && A.z() <= 0) {  // the whole ray is behind camera j
         if (cj.complement) continue;     // which does not see it: inside its cone
-        cur.clear();
+        ncur = 0;
         break;
       }
-      xs.clear();
+      // The index of j's edges around the epipole, built by the first ray
+      // that needs it: pairs no ray reaches (rays that die at earlier
+      // cameras, empty or degenerate views) cost nothing. On dino-sparse
+      // every pair is needed.
+      if (pb.finite) std::call_once(bins_once_[ij], [&] { BuildPairBins(cj, bins_[ij], collinear_); });
+      RayCrossing* xs = xs_buf.data();
+      size_t nxs = 0;
       // Crossing with the plane of face g (decided to cross the projected ray).
       auto cross = [&](uint32_t g) {
         const Face& G = faces_[g];
@@ -657,16 +683,16 @@ void Hull::ViewingEdges() {
           ++parallel;
           return;
         }
-        const double t = -G.Eval(ci.C) / nd;
+        const double t = -G.Eval(Ci) / nd;
         if (!(t > 0) || !(E.z() + t * A.z() > 0)) return;
-        xs.push_back({t, g, nd < 0});
+        xs[nxs++] = {t, g, nd < 0};
       };
       if (pb.finite) {
         const double sgn = E.z() > 0 ? 1.0 : -1.0;
         const Eigen::Vector2d dir2(sgn * (A.x() * E.z() - E.x() * A.z()), sgn * (A.y() * E.z() - E.y() * A.z()));
         if (!(dir2.squaredNorm() > 0)) {  // the ray passes through camera j's centre
           ++collinear;
-          cur.clear();
+          ncur = 0;
           break;
         }
         // Candidate edges: one bin of the epipolar index; the crossing test
@@ -675,25 +701,30 @@ void Hull::ViewingEdges() {
         double key;
         if (eb.Key(dir2, key)) {
           const int b = eb.Bin(key);
-          for (uint32_t k = eb.start[b]; k < eb.start[b + 1]; ++k) {
+          const uint32_t k0 = eb.start[b], k1 = eb.start[b + 1];
+          ensure(xs_buf, k1 - k0);
+          xs = xs_buf.data();
+          for (uint32_t k = k0; k < k1; ++k) {
             const epvh::EpipolarItem& it = eb.items[k];
-            if (it.ka == key || it.kb == key) ++collinear;
+            collinear += (it.ka == key) | (it.kb == key);
             if (epvh::EpipolarBins::Crosses(it, key)) cross(it.face);
           }
         }
       } else {
         // Epipole at infinity: the projected ray is the line through the
         // projections of two of its points; scan every edge.
-        const Eigen::Vector3d X1 = ci.C + D, X2 = ci.C + 2 * D;
+        const Eigen::Vector3d X1 = Ci + D, X2 = Ci + 2 * D;
         const Eigen::Vector3d h1 = cj.P * X1.homogeneous(), h2 = cj.P * X2.homogeneous();
         if (h1.z() <= 0 || h2.z() <= 0) {
           // (Partly) behind camera j. A complement cone keeps the ray
           // (conservative: this needs the camera centre of i within 1e-12 of
           // j's focal plane).
           if (cj.complement) continue;
-          cur.clear();
+          ncur = 0;
           break;
         }
+        ensure(xs_buf, cj.face_end - cj.face_begin);
+        xs = xs_buf.data();
         const Eigen::Vector2d p1 = h1.head<2>() / h1.z(), p2 = h2.head<2>() / h2.z();
         const Eigen::Vector2d dir2 = (p2 - p1).normalized() * 64.0;
         const Eigen::Vector2d e = p1 - dir2 * 1e6, e2 = e + dir2;
@@ -711,32 +742,35 @@ void Hull::ViewingEdges() {
       }
       // A ray crosses a handful of edges per camera: insertion sort (what
       // std::sort does below 16 elements, so ties keep the same order).
-      if (xs.size() <= 16) {
-        for (size_t u = 1; u < xs.size(); ++u) {
+      if (nxs <= 16) {
+        for (size_t u = 1; u < nxs; ++u) {
           const RayCrossing x = xs[u];
           size_t w = u;
           for (; w > 0 && x.t < xs[w - 1].t; --w) xs[w] = xs[w - 1];
           xs[w] = x;
         }
       } else {
-        std::sort(xs.begin(), xs.end(), [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
+        std::sort(xs, xs + nxs, [](const RayCrossing& a, const RayCrossing& b) { return a.t < b.t; });
       }
-      mine.clear();
-      if (xs.empty() && cj.complement && E.z() <= 0) {
+      ensure(mine_buf, nxs / 2 + 2);
+      Interval* mine = mine_buf.data();
+      size_t nmine = 0;
+      const Interval whole{{0.0, kNone}, {kInf, kNone}};
+      if (nxs == 0 && cj.complement && E.z() <= 0) {
         // No crossing of B_j's cone, and the ray starts behind camera j: the
         // state is continuous through depth 0 (where the projection is at
         // infinity, outside the image), so the whole ray is inside.
-        mine.push_back({{0.0, kNone}, {kInf, kNone}});
-      } else if (xs.empty() && pb.finite && E.z() > 0) {
+        mine[nmine++] = whole;
+      } else if (nxs == 0 && pb.finite && E.z() > 0) {
         // No crossing, and the visible part of the ray starts at the epipole:
         // it is wholly inside the rings iff the epipole is (never with sector
         // keys, whose epipole lies outside the vertices' half-plane).
         const bool in_rings = !pb.bins.sector && pb.bins.epipole_inside;
-        if (in_rings != cj.complement) mine.push_back({{0.0, kNone}, {kInf, kNone}});
-      } else if (xs.empty()) {
+        if (in_rings != cj.complement) mine[nmine++] = whole;
+      } else if (nxs == 0) {
         // No crossing: the visible part of the ray is wholly in or out of the
         // silhouette; decide with one point of it.
-        const Eigen::Vector3d X = E.z() > 0 ? Eigen::Vector3d(ci.C + 1e-9 * D) : Eigen::Vector3d(ci.C + 1e9 * D);
+        const Eigen::Vector3d X = E.z() > 0 ? Eigen::Vector3d(Ci + 1e-9 * D) : Eigen::Vector3d(Ci + 1e9 * D);
         const Eigen::Vector3d h = cj.P * X.homogeneous();
         bool inside = false;
         // The faces of camera j describe its (undistorted, pushed-out) silhouette; test against them.
@@ -752,40 +786,45 @@ void Hull::ViewingEdges() {
           }
           inside = in;
         }
-        if (inside != cj.complement) mine.push_back({{0.0, kNone}, {kInf, kNone}});
+        if (inside != cj.complement) mine[nmine++] = whole;
       } else {
-        bool inside = !xs.front().entering;
+        bool inside = !xs[0].entering;
         Bound start{0.0, kNone};
-        for (const RayCrossing& x : xs) {
+        for (size_t u = 0; u < nxs; ++u) {
+          const RayCrossing& x = xs[u];
           if (x.entering) {
             if (!inside) {
               start = {x.t, x.gen};
               inside = true;
             }
           } else if (inside) {
-            mine.push_back({start, {x.t, x.gen}});
+            mine[nmine++] = {start, {x.t, x.gen}};
             inside = false;
           }
         }
-        if (inside) mine.push_back({start, {kInf, kNone}});
+        if (inside) mine[nmine++] = {start, {kInf, kNone}};
       }
       // cur ∩ mine
-      next.clear();
-      size_t a = 0, b = 0;
-      while (a < cur.size() && b < mine.size()) {
+      ensure(next_buf, ncur + nmine);
+      Interval* next = next_buf.data();
+      size_t nnext = 0, a = 0, b = 0;
+      while (a < ncur && b < nmine) {
         const Bound lo = cur[a].lo.t >= mine[b].lo.t ? cur[a].lo : mine[b].lo;
         const Bound hi = cur[a].hi.t <= mine[b].hi.t ? cur[a].hi : mine[b].hi;
-        if (lo.t < hi.t) next.push_back({lo, hi});
+        if (lo.t < hi.t) next[nnext++] = {lo, hi};
         if (cur[a].hi.t < mine[b].hi.t) {
           ++a;
         } else {
           ++b;
         }
       }
-      cur.swap(next);
+      cur_buf.swap(next_buf);
+      cur = cur_buf.data();
+      ncur = nnext;
     }
     RayOut& out = rays[f];
-    for (const Interval& iv : cur) {
+    for (size_t u = 0; u < ncur; ++u) {
+      const Interval& iv = cur[u];
       if (iv.lo.gen == kNone) {
         out.centre = 1;
         continue;

@@ -11,7 +11,13 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const uint32_t nf = uint32_t(pts.size());
   pb.epipole = e;
-  pb.nbins = int(std::clamp<uint32_t>(nf, 8, 8192));
+  // One bin per two edges: an edge covers about three bins at one per edge
+  // (the contour sweeps the key range several times), and building the index
+  // (per edge and bin covered, for every camera pair) costs more than the
+  // rays' scans of the fuller bins (dino-sparse, callgrind: 1.3 M fewer
+  // instructions for bins plus rays than one bin per edge, 2 M more at one
+  // per four).
+  pb.nbins = int(std::clamp<uint32_t>(nf / 2, 8, 8192));
   pb.sector = false;
   pb.epipole_inside = false;
   pb.start.assign(size_t(pb.nbins) + 1, 0);
@@ -73,6 +79,8 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
   // then fill). b0 > b1 marks the arc through key 0 (4): bins b1.. and ..b0.
   thread_local std::vector<std::array<int, 2>> range;
   range.resize(nf);
+  thread_local std::vector<int> cover;  // +1 where an edge's bin range starts, -1 past its end
+  cover.assign(size_t(pb.nbins) + 1, 0);
   for (uint32_t k = 0; k < nf; ++k) {
     const double ka = keys[k], kb = keys[next[k]];
     if (ka == kb) {
@@ -83,14 +91,21 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
     const int b0 = pb.Bin(lo), b1 = pb.Bin(hi);
     if (!pb.sector && hi - lo > 2.0) {
       range[k] = {b1, b0};
-      for (int b = b1; b < pb.nbins; ++b) ++pb.start[b + 1];
-      for (int b = 0; b <= b0; ++b) ++pb.start[b + 1];
+      ++cover[b1];  // bins b1 .. nbins - 1 and 0 .. b0
+      ++cover[0];
+      --cover[b0 + 1];
     } else {
       range[k] = {b0, b1};
-      for (int b = b0; b <= b1; ++b) ++pb.start[b + 1];
+      ++cover[b0];
+      --cover[b1 + 1];
     }
   }
-  for (int b = 1; b <= pb.nbins; ++b) pb.start[b] += pb.start[b - 1];
+  // Edges per bin: prefix sums of the range ends (one step per edge, not
+  // one per bin it covers), then the CSR offsets.
+  for (int b = 0, covering = 0; b < pb.nbins; ++b) {
+    covering += cover[b];
+    pb.start[b + 1] = pb.start[b] + uint32_t(covering);
+  }
   pb.items.resize(pb.start[pb.nbins]);
   thread_local std::vector<uint32_t> fill;
   fill.assign(pb.start.begin(), pb.start.end() - 1);
