@@ -137,6 +137,7 @@ struct Cam {
   // face along its ring (the epipolar index's input).
   std::vector<Eigen::Vector2d> pts;
   std::vector<uint32_t> next_local;
+  std::array<double, 4> pts_box{};  // bounding box of pts: min x, min y, max x, max y
   Eigen::Vector3d Direction(const Eigen::Vector2d& px) const {
     return (R.transpose() * (Kinv * Eigen::Vector3d(px.x(), px.y(), 1.0))).normalized();
   }
@@ -277,37 +278,34 @@ void BuildGrid(const std::vector<Face>& faces, uint32_t begin, uint32_t end, con
   g.items.resize(pairs.size());
   std::vector<uint32_t> fill(g.start.begin(), g.start.end() - 1);
   for (const auto& pr : pairs) g.items[fill[pr.first]++] = pr.second;
-  // Two-pass chamfer transform (8-neighbourhood, Chebyshev metric).
-  g.clear.assign(size_t(g.nx) * g.ny, 255);
-  for (int y = 0; y < g.ny; ++y) {
-    for (int x = 0; x < g.nx; ++x) {
-      const size_t c = size_t(y) * g.nx + x;
-      if (g.start[c] != g.start[c + 1]) {
-        g.clear[c] = 0;
-        continue;
-      }
-      int d = g.clear[c];
-      if (x > 0) d = std::min(d, g.clear[c - 1] + 1);
-      if (y > 0) {
-        d = std::min(d, g.clear[c - g.nx] + 1);
-        if (x > 0) d = std::min(d, g.clear[c - g.nx - 1] + 1);
-        if (x + 1 < g.nx) d = std::min(d, g.clear[c - g.nx + 1] + 1);
-      }
-      g.clear[c] = uint8_t(std::min(d, 255));
-    }
+  // Two-pass chamfer transform (8-neighbourhood, Chebyshev metric). Each
+  // row of a pass takes the three neighbours in the row before (a loop
+  // without dependencies), then the running minimum along the row: the same
+  // recurrence as visiting the cells one by one, at a few instructions a cell.
+  const int nx = g.nx, ny = g.ny;
+  g.clear.assign(size_t(nx) * ny, 255);
+  uint8_t* cl = g.clear.data();
+  for (size_t c = 0; c + 1 < g.start.size(); ++c) {
+    if (g.start[c] != g.start[c + 1]) cl[c] = 0;
   }
-  for (int y = g.ny - 1; y >= 0; --y) {
-    for (int x = g.nx - 1; x >= 0; --x) {
-      const size_t c = size_t(y) * g.nx + x;
-      int d = g.clear[c];
-      if (x + 1 < g.nx) d = std::min(d, g.clear[c + 1] + 1);
-      if (y + 1 < g.ny) {
-        d = std::min(d, g.clear[c + g.nx] + 1);
-        if (x + 1 < g.nx) d = std::min(d, g.clear[c + g.nx + 1] + 1);
-        if (x > 0) d = std::min(d, g.clear[c + g.nx - 1] + 1);
-      }
-      g.clear[c] = uint8_t(std::min(d, 255));
+  auto from_row = [nx](uint8_t* row, const uint8_t* other) {
+    // row[x] = min(row[x], min(other[x - 1 .. x + 1]) + 1), saturated at 255.
+    auto step = [](int m) { return m < 255 ? m + 1 : 255; };
+    row[0] = uint8_t(std::min<int>(row[0], step(nx > 1 ? std::min(other[0], other[1]) : other[0])));
+    for (int x = 1; x + 1 < nx; ++x) {
+      row[x] = uint8_t(std::min<int>(row[x], step(std::min({other[x - 1], other[x], other[x + 1]}))));
     }
+    if (nx > 1) row[nx - 1] = uint8_t(std::min<int>(row[nx - 1], step(std::min(other[nx - 2], other[nx - 1]))));
+  };
+  for (int y = 0; y < ny; ++y) {
+    uint8_t* row = cl + size_t(y) * nx;
+    if (y > 0) from_row(row, row - nx);
+    for (int x = 1; x < nx; ++x) row[x] = uint8_t(std::min<int>(row[x], std::min(row[x - 1] + 1, 255)));
+  }
+  for (int y = ny - 1; y >= 0; --y) {
+    uint8_t* row = cl + size_t(y) * nx;
+    if (y + 1 < ny) from_row(row, row + nx);
+    for (int x = nx - 2; x >= 0; --x) row[x] = uint8_t(std::min<int>(row[x], std::min(row[x + 1] + 1, 255)));
   }
 }
 
@@ -332,7 +330,8 @@ void SetPairEpipole(const Cam& cj, const Eigen::Vector3d& Ci, PairBins& pb) {
 void BuildPairBins(const Cam& cj, PairBins& pb, std::atomic<size_t>& collinear) {
   if (!pb.finite) return;
   size_t on_line = 0;
-  epvh::BuildEpipolarBins(cj.pts, cj.next_local, cj.face_begin, pb.E.head<2>() / pb.E.z(), pb.bins, on_line);
+  epvh::BuildEpipolarBins(cj.pts, cj.next_local, cj.face_begin, pb.E.head<2>() / pb.E.z(), pb.bins, on_line,
+                          &cj.pts_box);
   if (on_line) collinear.fetch_add(on_line, std::memory_order_relaxed);
 }
 
@@ -607,6 +606,11 @@ void Hull::Prepare() {
       c.pts[f - c.face_begin] = faces_[f].a;
       c.next_local[f - c.face_begin] = faces_[f].next - c.face_begin;
     }
+    c.pts_box = {kInf, kInf, -kInf, -kInf};
+    for (const Eigen::Vector2d& p : c.pts) {
+      c.pts_box = {std::min(c.pts_box[0], p.x()), std::min(c.pts_box[1], p.y()), std::max(c.pts_box[2], p.x()),
+                   std::max(c.pts_box[3], p.y())};
+    }
   }
   bins_.resize(n * n);
   bins_once_ = std::make_unique<std::once_flag[]>(n * n);
@@ -706,8 +710,11 @@ void Hull::ViewingEdges() {
           xs = xs_buf.data();
           for (uint32_t k = k0; k < k1; ++k) {
             const epvh::EpipolarItem& it = eb.items[k];
+            if (!epvh::EpipolarBins::Crosses(it, key)) continue;
+            // A ray through a vertex (an exact key tie) is counted at the
+            // edge it is assigned to (the scan's cost is this loop).
             collinear += (it.ka == key) | (it.kb == key);
-            if (epvh::EpipolarBins::Crosses(it, key)) cross(it.face);
+            cross(it.face);
           }
         }
       } else {

@@ -7,16 +7,17 @@
 namespace hullcast::recon::epvh {
 
 void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vector<uint32_t>& next,
-                       uint32_t first_face, const Eigen::Vector2d& e, EpipolarBins& pb, size_t& collinear) {
+                       uint32_t first_face, const Eigen::Vector2d& e, EpipolarBins& pb, size_t& collinear,
+                       const std::array<double, 4>* box) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const uint32_t nf = uint32_t(pts.size());
   pb.epipole = e;
   // One bin per two edges: an edge covers about three bins at one per edge
   // (the contour sweeps the key range several times), and building the index
   // (per edge and bin covered, for every camera pair) costs more than the
-  // rays' scans of the fuller bins (dino-sparse, callgrind: 1.3 M fewer
-  // instructions for bins plus rays than one bin per edge, 2 M more at one
-  // per four).
+  // rays' scans of the fuller bins (dino-sparse, callgrind: 0.7 M fewer
+  // instructions for bins plus rays than one bin per edge; one per four
+  // edges costs 1.3 M more).
   pb.nbins = int(std::clamp<uint32_t>(nf / 2, 8, 8192));
   pb.sector = false;
   pb.epipole_inside = false;
@@ -29,11 +30,15 @@ void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vecto
   // the direction to the bounding-box centre, with some margin (the tangent
   // stays well conditioned).
   double minx = kInf, miny = kInf, maxx = -kInf, maxy = -kInf;
-  for (const Eigen::Vector2d& p : pts) {
-    minx = std::min(minx, p.x());
-    maxx = std::max(maxx, p.x());
-    miny = std::min(miny, p.y());
-    maxy = std::max(maxy, p.y());
+  if (box) {
+    minx = (*box)[0], miny = (*box)[1], maxx = (*box)[2], maxy = (*box)[3];
+  } else {
+    for (const Eigen::Vector2d& p : pts) {
+      minx = std::min(minx, p.x());
+      maxx = std::max(maxx, p.x());
+      miny = std::min(miny, p.y());
+      maxy = std::max(maxy, p.y());
+    }
   }
   const Eigen::Vector2d c = Eigen::Vector2d(0.5 * (minx + maxx), 0.5 * (miny + maxy)) - e;
   if (c.norm() > 0) {

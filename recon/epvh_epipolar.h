@@ -19,6 +19,7 @@
 // of a key is monotone in the key), so a ray's candidates are one bin.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -76,8 +77,11 @@ struct EpipolarBins {
 // Builds the index of the polygons with vertices `pts[k]` (edge k runs from
 // pts[k] to pts[next[k]]; face id first_face + k) around `epipole` (finite, in
 // the same pixel frame). Counts edges lying on a line through the epipole in
-// `collinear` (degenerate; they are never crossed).
+// `collinear` (degenerate; they are never crossed). `box`, when given, is the
+// bounding box of pts {min x, min y, max x, max y} (the same for every
+// epipole of a camera: computed once instead of once per pair).
 void BuildEpipolarBins(const std::vector<Eigen::Vector2d>& pts, const std::vector<uint32_t>& next,
-                       uint32_t first_face, const Eigen::Vector2d& epipole, EpipolarBins& bins, size_t& collinear);
+                       uint32_t first_face, const Eigen::Vector2d& epipole, EpipolarBins& bins, size_t& collinear,
+                       const std::array<double, 4>* box = nullptr);
 
 }  // namespace hullcast::recon::epvh
