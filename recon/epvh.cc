@@ -797,8 +797,17 @@ void Hull::ViewingEdges() {
       } else {
         bool inside = !xs[0].entering;
         Bound start{0.0, kNone};
+        // Past the end of the last piece of cur nothing is kept: the sweep
+        // stops at the first crossing beyond it (an interval open there ends
+        // at it; cur's bound is the nearer either way).
+        const double t_last = cur[ncur - 1].hi.t;
         for (size_t u = 0; u < nxs; ++u) {
           const RayCrossing& x = xs[u];
+          if (x.t > t_last) {
+            if (inside) mine[nmine++] = {start, {x.t, x.gen}};
+            inside = false;
+            break;
+          }
           if (x.entering) {
             if (!inside) {
               start = {x.t, x.gen};

@@ -120,8 +120,8 @@ struct EpvhSummary {
   bool closed = false;
   bool manifold = false;
   size_t components = 0;
-  double ms_prepare = 0;        // undistortion, border push-out, planes, grids, bins
-  double ms_viewing_edges = 0;
+  double ms_prepare = 0;        // undistortion, border push-out, planes, grids
+  double ms_viewing_edges = 0;  // with the epipolar bins (built per camera pair on first use)
   double ms_walks = 0;
   double ms_faces = 0;          // cycles and triangulation
   double ms_topology = 0;
