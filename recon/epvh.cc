@@ -8,6 +8,8 @@
 #include <limits>
 #include <sstream>
 
+#include <emmintrin.h>
+
 #include <Eigen/Dense>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -443,6 +445,21 @@ struct Vertex {
 };
 constexpr int32_t kFailed = -2;
 
+// A camera whose cone can end walks, laid out for Hull::Walk's exit test:
+// P's rows 0 and 1 interleaved per column (the image x and y of a point two at
+// a time), row 2, and the constants of its EdgeGrid's empty-cell test.
+struct ClipCam {
+  __m128d Pxy[4];  // column j: (P(0, j), P(1, j))
+  __m128d origin;  // (grid.x0, grid.y0)
+  __m128d inv_cell;
+  double Pz[4];
+  double nxd = 0, nyd = 0;
+  const uint8_t* clear = nullptr;
+  int nx = 0;
+  uint32_t cam = 0;
+  bool complement = false;
+};
+
 struct WalkTask {
   int32_t v;
   int q;
@@ -499,6 +516,7 @@ class Hull {
   std::vector<Face> faces_;
   std::vector<PairBins> bins_;  // [i * N + j]
   std::vector<uint32_t> clip_cams_;  // used cameras with faces: the cones a walk can leave
+  std::vector<ClipCam> clip_;        // clip_cams_ laid out for Walk (built by Walks)
   // [i * N + k]: the order in which the rays of camera i are clipped by the
   // other cameras, closest viewing directions first.
   std::vector<uint32_t> ray_order_;
@@ -917,31 +935,63 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
       failure_if_none = 3;
     }
   }
-  // Exit events: the line leaves the cone of another camera k.
-  for (const uint32_t k : clip_cams_) {
+  // Exit events: the line leaves the cone of another camera k. The
+  // projections are computed two coordinates at a time (SSE2) with the same
+  // operations in the same order as P.leftCols<3>() * x + P.col(3), so p0, p1
+  // and every predicate below are bit-identical to the plain Eigen form; the
+  // empty-cell test is EdgeGrid::SegmentClear's with the grid's constants
+  // kept beside the matrix (one cache line per camera).
+  const __m128d vx = _mm_set1_pd(v.x.x()), vy = _mm_set1_pd(v.x.y()), vz = _mm_set1_pd(v.x.z());
+  const __m128d dx = _mm_set1_pd(dir.x()), dy = _mm_set1_pd(dir.y()), dz = _mm_set1_pd(dir.z());
+  for (const ClipCam& cc : clip_) {
+    const uint32_t k = cc.cam;
     if (k == Fa.cam || k == Fb.cam) continue;
+    const double h0z = ((cc.Pz[0] * v.x.x() + cc.Pz[1] * v.x.y()) + cc.Pz[2] * v.x.z()) + cc.Pz[3];
+    if (!cc.complement && !(h0z > 0)) continue;  // numerically outside cone k already
+    const double hdz = (cc.Pz[0] * dir.x() + cc.Pz[1] * dir.y()) + cc.Pz[2] * dir.z();
+    const __m128d h0xy = _mm_add_pd(
+        _mm_add_pd(_mm_add_pd(_mm_mul_pd(cc.Pxy[0], vx), _mm_mul_pd(cc.Pxy[1], vy)), _mm_mul_pd(cc.Pxy[2], vz)),
+        cc.Pxy[3]);
+    const __m128d hdxy =
+        _mm_add_pd(_mm_add_pd(_mm_mul_pd(cc.Pxy[0], dx), _mm_mul_pd(cc.Pxy[1], dy)), _mm_mul_pd(cc.Pxy[2], dz));
     const Cam& ck = cams_[k];
-    const Eigen::Vector3d h0 = ck.P.leftCols<3>() * v.x + ck.P.col(3);
-    const Eigen::Vector3d hd = ck.P.leftCols<3>() * dir;
     Eigen::Vector2d p0, p1;
-    if (ck.complement) {
+    if (cc.complement) {
       // Only the part of the walk camera k sees can leave its cone: clip it to
       // the pyramid over k's grid box (which holds every face of k), so it may
       // start behind the camera or beyond the image (both inside the cone).
+      const Eigen::Vector3d h0(_mm_cvtsd_f64(h0xy), _mm_cvtsd_f64(_mm_unpackhi_pd(h0xy, h0xy)), h0z);
+      const Eigen::Vector3d hd(_mm_cvtsd_f64(hdxy), _mm_cvtsd_f64(_mm_unpackhi_pd(hdxy, hdxy)), hdz);
       if (!ClipToPyramid(h0, hd, ck.grid, t_end, p0, p1)) continue;
+      // Fast path: the projected walk stays in empty cells, crosses nothing.
+      if (ck.grid.SegmentClear(p0, p1)) continue;
     } else {
-      if (!(h0.z() > 0)) continue;  // numerically outside cone k already
       double t1 = t_end;
-      double z1 = h0.z() + t1 * hd.z();
-      if (!(z1 > 1e-6 * h0.z())) {
-        t1 = (1e-6 * h0.z() - h0.z()) / hd.z();
-        z1 = 1e-6 * h0.z();
+      double z1 = h0z + t1 * hdz;
+      if (!(z1 > 1e-6 * h0z)) {
+        t1 = (1e-6 * h0z - h0z) / hdz;
+        z1 = 1e-6 * h0z;
       }
-      p0 = h0.head<2>() / h0.z();
-      p1 = (h0 + t1 * hd).head<2>() / z1;
+      const __m128d q0 = _mm_div_pd(h0xy, _mm_set1_pd(h0z));
+      const __m128d q1 = _mm_div_pd(_mm_add_pd(h0xy, _mm_mul_pd(_mm_set1_pd(t1), hdxy)), _mm_set1_pd(z1));
+      // EdgeGrid::SegmentClear(p0, p1), inline.
+      const __m128d f0 = _mm_mul_pd(_mm_sub_pd(q0, cc.origin), cc.inv_cell);
+      const double fx0 = _mm_cvtsd_f64(f0), fy0 = _mm_cvtsd_f64(_mm_unpackhi_pd(f0, f0));
+      if (fx0 >= 0 && fy0 >= 0 && fx0 < cc.nxd && fy0 < cc.nyd) {
+        const int cx = int(fx0), cy = int(fy0);
+        const int d = cc.clear[size_t(cy) * cc.nx + cx];
+        if (d != 0) {
+          constexpr double kMargin = 1e-9;
+          const __m128d f1 = _mm_mul_pd(_mm_sub_pd(q1, cc.origin), cc.inv_cell);
+          const double fx1 = _mm_cvtsd_f64(f1), fy1 = _mm_cvtsd_f64(_mm_unpackhi_pd(f1, f1));
+          if (fx1 > cx - d + 1 + kMargin && fx1 < cx + d - kMargin && fy1 > cy - d + 1 + kMargin &&
+              fy1 < cy + d - kMargin)
+            continue;
+        }
+      }
+      p0 = Eigen::Vector2d(_mm_cvtsd_f64(q0), _mm_cvtsd_f64(_mm_unpackhi_pd(q0, q0)));
+      p1 = Eigen::Vector2d(_mm_cvtsd_f64(q1), _mm_cvtsd_f64(_mm_unpackhi_pd(q1, q1)));
     }
-    // Fast path: the projected walk stays in empty cells, crosses nothing.
-    if (ck.grid.SegmentClear(p0, p1)) continue;
     ck.grid.ForCellsAlong(p0, p1, [&](int cell) {
       for (uint32_t i = ck.grid.start[cell]; i < ck.grid.start[cell + 1]; ++i) {
         const uint32_t h = ck.grid.items[i];
@@ -974,6 +1024,26 @@ WalkResult Hull::Walk(const Vertex& v, int q) const {
 
 void Hull::Walks() {
   using Task = WalkTask;
+  clip_.clear();
+  clip_.reserve(clip_cams_.size());
+  for (const uint32_t k : clip_cams_) {
+    const Cam& ck = cams_[k];
+    const EdgeGrid& g = ck.grid;
+    ClipCam cc;
+    for (int j = 0; j < 4; ++j) {
+      cc.Pxy[j] = _mm_set_pd(ck.P(1, j), ck.P(0, j));
+      cc.Pz[j] = ck.P(2, j);
+    }
+    cc.origin = _mm_set_pd(g.y0, g.x0);
+    cc.inv_cell = _mm_set1_pd(g.inv_cell);
+    cc.nx = g.nx;
+    cc.nxd = g.nx;
+    cc.nyd = g.ny;
+    cc.clear = g.clear.data();
+    cc.cam = k;
+    cc.complement = ck.complement;
+    clip_.push_back(cc);
+  }
   std::vector<Task> tasks;
   for (int32_t v = 0; v < int32_t(verts_.size()); ++v) {
     for (int q = 0; q < 3; ++q) {
@@ -1094,9 +1164,9 @@ void Hull::Faces() {
   };
   const size_t nchunks = (faces_.size() + kChunk - 1) / kChunk;
   std::vector<ChunkOut> outs(nchunks);
+  std::vector<uint8_t> seen(3 * nv, 0);
   struct Scratch {
-    std::vector<uint32_t> local, loop_verts, loop_other, loop_start, ring_start, ids;
-    std::vector<uint8_t> visited;
+    std::vector<uint32_t> loop_verts, loop_other, loop_start, ring_start, ids;
     std::vector<Eigen::Vector2d> pts2, poly_pts;
     std::vector<double> areas;
     std::vector<size_t> outers, holes;
@@ -1119,25 +1189,28 @@ void Hull::Faces() {
         nb[0] = {V.nbr[q1], V.gens[q2]};  // slot q1 excludes gens[q1]: line (f, gens[q2])
         nb[1] = {V.nbr[q2], V.gens[q1]};
       };
-      std::vector<uint32_t>& local = sc.local;
-      local.assign(items.begin() + b, items.begin() + e);
-      std::sort(local.begin(), local.end());
-      sc.visited.assign(local.size(), 0);
-      auto local_index = [&](uint32_t v) -> int {
-        auto it = std::lower_bound(local.begin(), local.end(), v);
-        return (it != local.end() && *it == v) ? int(it - local.begin()) : -1;
+      // A vertex's slot of face f (the index of f among its generators), -1
+      // when f is not one of them. seen[3 v + slot]: the vertex is on a traced
+      // cycle of face f; each (vertex, slot) belongs to one face, so the
+      // threads tracing different faces write different bytes. (The CSR lists
+      // each face's vertices in ascending order already.)
+      auto slot_of = [&](uint32_t v) -> int {
+        const auto& g = verts_[v].gens;
+        return g[0] == f ? 0 : g[1] == f ? 1 : g[2] == f ? 2 : -1;
       };
       // Boundary cycles, back to back: loop l is loop_verts[loop_start[l] .. loop_start[l + 1]).
       sc.loop_verts.clear();
       sc.loop_start.assign(1, 0);
-      for (size_t s0 = 0; s0 < local.size(); ++s0) {
-        if (sc.visited[s0]) continue;
+      for (uint32_t s0 = b; s0 < e; ++s0) {
+        const uint32_t v0 = items[s0];
+        uint8_t& seen0 = seen[3 * size_t(v0) + slot_of(v0)];
+        if (seen0) continue;
         const size_t first = sc.loop_verts.size();
         sc.loop_other.clear();  // other generator of edge verts[k] → verts[k+1]
         std::array<std::pair<int32_t, uint32_t>, 2> nb;
-        uint32_t cur = local[s0];
+        uint32_t cur = v0;
         in_face(cur, nb);
-        sc.visited[s0] = 1;
+        seen0 = 1;
         int32_t nxt = nb[0].first;
         uint32_t line = nb[0].second;
         bool ok = true;
@@ -1155,13 +1228,13 @@ void Hull::Faces() {
             ok = false;
             break;
           }
-          if (uint32_t(nxt) == local[s0]) break;
-          const int li = local_index(uint32_t(nxt));
-          if (li < 0 || sc.visited[li]) {
+          if (uint32_t(nxt) == v0) break;
+          const int li = slot_of(uint32_t(nxt));
+          if (li < 0 || seen[3 * size_t(nxt) + li]) {
             ok = false;
             break;
           }
-          sc.visited[li] = 1;
+          seen[3 * size_t(nxt) + li] = 1;
           sc.loop_verts.push_back(uint32_t(nxt));
           cur = uint32_t(nxt);
           nxt = wb[1 - back].first;

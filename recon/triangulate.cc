@@ -174,17 +174,51 @@ void TriangulateRings(P2 pts, const uint32_t* ring_start, size_t rings, Triangul
     next[i] = (i + 1) % n;
   }
   tris.reserve(tris.size() + n);
+  // convex[j]: the turn at j on the current list is strictly left (kept up to
+  // date as ears are cut: only the two neighbours of a cut vertex change), so
+  // each ear test reads flags instead of re-evaluating every vertex's turn;
+  // `reflex` counts the vertices that are not strictly convex. The same
+  // decisions as evaluating the turns afresh, so the same triangles.
+  std::vector<uint8_t>& convex = s.convex;
+  convex.resize(n);
+  int reflex = 0;
+  auto turn = [&](int j) { return Orient2dSign(pts[poly[prev[j]]], pts[poly[j]], pts[poly[next[j]]]) > 0; };
+  for (int i = 0; i < n; ++i) {
+    convex[i] = turn(i);
+    reflex += !convex[i];
+  }
+  auto update = [&](int j) {
+    const uint8_t c = turn(j);
+    reflex += int(convex[j]) - int(c);
+    convex[j] = c;
+  };
   auto is_ear = [&](int i) {
+    if (!convex[i]) return false;
+    // Only reflex (or flat) vertices can lie inside an ear.
+    if (reflex == 0) return true;
     const int a = poly[prev[i]], b = poly[i], c = poly[next[i]];
-    if (Orient2dSign(pts[a], pts[b], pts[c]) <= 0) return false;
+    const Eigen::Vector2d &pa = pts[a], &pb = pts[b], &pc = pts[c];
+    // A point outside the closed bounding box of the ear is outside the ear
+    // (exact comparisons), so the three orientations are skipped for it.
+    const double x0 = std::min({pa.x(), pb.x(), pc.x()}), x1 = std::max({pa.x(), pb.x(), pc.x()});
+    const double y0 = std::min({pa.y(), pb.y(), pc.y()}), y1 = std::max({pa.y(), pb.y(), pc.y()});
     for (int j = next[next[i]]; j != prev[i]; j = next[j]) {
+      if (convex[j]) continue;
       const int p = poly[j];
       if (p == a || p == b || p == c) continue;
-      // Only reflex (or flat) vertices can lie inside an ear.
-      if (Orient2dSign(pts[poly[prev[j]]], pts[p], pts[poly[next[j]]]) > 0) continue;
-      if (InTriangle(pts[a], pts[b], pts[c], pts[p])) return false;
+      const Eigen::Vector2d& pp = pts[p];
+      if (pp.x() < x0 || pp.x() > x1 || pp.y() < y0 || pp.y() > y1) continue;
+      if (InTriangle(pa, pb, pc, pp)) return false;
     }
     return true;
+  };
+  // Unlinks vertex j (an ear, or a forced cut) and refreshes its neighbours' turns.
+  auto cut = [&](int j) {
+    reflex -= !convex[j];
+    next[prev[j]] = next[j];
+    prev[next[j]] = prev[j];
+    update(prev[j]);
+    update(next[j]);
   };
   int remaining = n;
   int cur = 0;
@@ -193,8 +227,7 @@ void TriangulateRings(P2 pts, const uint32_t* ring_start, size_t rings, Triangul
     if (is_ear(cur)) {
       const int a = poly[prev[cur]], b = poly[cur], c = poly[next[cur]];
       if (a != b && b != c && a != c) tris.push_back({a, b, c});
-      next[prev[cur]] = next[cur];
-      prev[next[cur]] = prev[cur];
+      cut(cur);
       --remaining;
       cur = next[cur];
       since_last = 0;
@@ -218,8 +251,7 @@ void TriangulateRings(P2 pts, const uint32_t* ring_start, size_t rings, Triangul
       }
       const int a = poly[prev[best]], b = poly[best], c = poly[next[best]];
       if (a != b && b != c && a != c) tris.push_back({a, b, c});
-      next[prev[best]] = next[best];
-      prev[next[best]] = prev[best];
+      cut(best);
       --remaining;
       cur = next[best];
       since_last = 0;

@@ -30,6 +30,7 @@ std::vector<std::array<int, 3>> TriangulatePolygon(const std::vector<std::vector
 struct TriangulationScratch {
   std::vector<int> poly, bridged, prev, next, holes;
   std::vector<double> hole_max_x;
+  std::vector<uint8_t> convex;
 };
 
 // The same triangulation on rings stored back to back: ring r is
