@@ -82,6 +82,9 @@ void RunSet(const char* name, const std::vector<Camera>& cams, const std::vector
       opt.free_outside_image = false;
       opt.skip_empty_views = true;
     }
+    // EPVH_BENCH_GRID_PX=x: the walks' edge-grid cell size (pixels), to
+    // compare sizes (the hull does not depend on it).
+    if (const char* g = std::getenv("EPVH_BENCH_GRID_PX"); g && std::atof(g) > 0) opt.grid_cell_px = std::atof(g);
     Best best;
     std::vector<double> all;
     double best_cpu = 1e300;
