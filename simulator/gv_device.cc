@@ -6,6 +6,7 @@
 #include <pthread.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -463,19 +464,28 @@ void GvDevice::SendFrame() {
   size_t ignored = 0;
   const auto* image = static_cast<const uint8_t*>(arv_buffer_get_data(buffer_, &ignored));
 
-  std::vector<uint8_t> out(kGvspHeader + std::max<size_t>(block, 36));
-  uint64_t errors = 0;
-  auto send = [&](uint8_t format, uint32_t packet_id, size_t data_size) {
-    Put16(out.data(), 0x0000);  // status: success
-    Put16(out.data() + 2, block_id);
-    Put32(out.data() + 4, (uint32_t{format} << 24) | (packet_id & 0x00ffffff));
-    if (sendto(gvsp_fd_, out.data(), kGvspHeader + data_size, 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)) < 0) {
-      ++errors;
-    }
+  // One sendmmsg for the whole frame: each datagram is its 8-byte GVSP header
+  // (a slot of headers_) plus, for payload packets, a pointer into the image
+  // itself (no copy in user space); the leader and trailer bodies have slots of
+  // their own. A 320x240 RGB8 frame in 8 KiB packets was 31 sendto calls per
+  // frame (8 cameras at 25 fps: 6200 system calls a second); it is now one or
+  // a few (UIO_MAXIOV caps a call at 1024 datagrams). The buffers are members
+  // kept over frames: no allocation per frame or packet.
+  const size_t payload_packets = image != nullptr ? (payload_ + block - 1) / block : 0;
+  const size_t packets = payload_packets + 2;
+  headers_.resize(packets * kGvspHeader);
+  iov_.resize(2 * packets);
+  msgs_.resize(packets);
+  auto header = [&](size_t k, uint8_t format, uint32_t packet_id) {
+    uint8_t* h = headers_.data() + k * kGvspHeader;
+    Put16(h, 0x0000);  // status: success
+    Put16(h + 2, block_id);
+    Put32(h + 4, (uint32_t{format} << 24) | (packet_id & 0x00ffffff));
+    iov_[2 * k] = {h, kGvspHeader};
   };
   // Image leader: flags, payload type, timestamp, pixel format, size, offset, padding.
-  uint8_t* d = out.data() + kGvspHeader;
-  std::memset(d, 0, 36);
+  uint8_t* d = leader_;
+  std::memset(d, 0, sizeof(leader_));
   Put16(d + 2, kGvspPayloadImage);
   Put32(d + 4, static_cast<uint32_t>(timestamp >> 32));
   Put32(d + 8, static_cast<uint32_t>(timestamp));
@@ -484,17 +494,39 @@ void GvDevice::SendFrame() {
   Put32(d + 20, static_cast<uint32_t>(h));
   Put32(d + 24, static_cast<uint32_t>(x));
   Put32(d + 28, static_cast<uint32_t>(y));
-  uint32_t packet_id = 0;
-  send(kGvspLeader, packet_id++, 36);
-  for (size_t offset = 0; offset < payload_ && image != nullptr; offset += block) {
-    const size_t n = std::min(block, payload_ - offset);
-    std::memcpy(d, image + offset, n);
-    send(kGvspPayload, packet_id++, n);
+  header(0, kGvspLeader, 0);
+  iov_[1] = {leader_, sizeof(leader_)};
+  for (size_t k = 0; k < payload_packets; ++k) {
+    const size_t offset = k * block;
+    header(k + 1, kGvspPayload, static_cast<uint32_t>(k + 1));
+    iov_[2 * (k + 1) + 1] = {const_cast<uint8_t*>(image) + offset, std::min(block, payload_ - offset)};
   }
   // Trailer: payload type, size y.
-  Put32(d, kGvspPayloadImage);
-  Put32(d + 4, static_cast<uint32_t>(h));
-  send(kGvspTrailer, packet_id, 8);
+  Put32(trailer_, kGvspPayloadImage);
+  Put32(trailer_ + 4, static_cast<uint32_t>(h));
+  header(packets - 1, kGvspTrailer, static_cast<uint32_t>(packets - 1));
+  iov_[2 * (packets - 1) + 1] = {trailer_, sizeof(trailer_)};
+  for (size_t k = 0; k < packets; ++k) {
+    msghdr& m = msgs_[k].msg_hdr;
+    m = msghdr{};
+    m.msg_name = &to;
+    m.msg_namelen = sizeof(to);
+    m.msg_iov = &iov_[2 * k];
+    m.msg_iovlen = 2;
+    msgs_[k].msg_len = 0;
+  }
+  uint64_t errors = 0;
+  for (size_t k = 0; k < packets;) {
+    const int n = sendmmsg(gvsp_fd_, msgs_.data() + k, static_cast<unsigned>(std::min<size_t>(packets - k, 1024)), 0);
+    if (n > 0) {
+      k += static_cast<size_t>(n);
+    } else if (n < 0 && errno == EINTR) {
+      continue;
+    } else {
+      ++errors;  // this datagram failed (as a failed sendto did): go on with the next
+      ++k;
+    }
+  }
   std::lock_guard<std::mutex> lock(counters_mu_);
   ++counters_.frames_sent;
   counters_.send_errors += errors;

@@ -41,6 +41,10 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
+
+#include <sys/socket.h>
+#include <sys/uio.h>
 
 #include "core/status.h"
 
@@ -124,6 +128,13 @@ class GvDevice {
   int64_t received_ns_ = 0;                // kernel receive stamp of the GVCP packet being answered
   bool has_last_trigger_id_ = false;
   uint16_t last_trigger_id_ = 0;  // GVCP request id of the last one (retries repeat it)
+
+  // SendFrame's datagrams (stream thread only; kept over frames).
+  std::vector<uint8_t> headers_;
+  std::vector<iovec> iov_;
+  std::vector<mmsghdr> msgs_;
+  uint8_t leader_[36] = {};
+  uint8_t trailer_[8] = {};
 
   mutable std::mutex counters_mu_;
   GvDeviceCounters counters_;

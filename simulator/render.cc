@@ -1,6 +1,7 @@
 #include "simulator/render.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -8,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/log.h"
+#include "simulator/render_expose.h"
 #include "simulator/rig.h"
 
 namespace hullcast::sim {
@@ -116,8 +118,16 @@ struct Renderer::CameraData {
   // key-light factor N·L (0 when facing away; < 0 marks "above the backdrop"),
   // and its albedo index. Empty when over the pixel budget (computed per frame).
   std::vector<float> stage;     // 4 per pixel
+  std::vector<float> stage_light;  // per pixel: ambient + key light of the unshadowed stage (ExposeRowArgs::light)
   std::vector<uint8_t> material;
   std::vector<uint16_t> light_cell;  // per pixel: LightCells cell of its shadow ray (lit stage points)
+  // Per 4×4 tile (row-major, ceil(w/4) per row): the distinct light cells of
+  // its lit stage pixels, up to kTileCells of them (count kTileCells + 1: more,
+  // look at every pixel), so the per-frame test of a stage tile reads one or
+  // two cells instead of 16 pixels.
+  static constexpr int kTileCells = 3;
+  std::vector<std::array<uint16_t, kTileCells>> tile_cells;
+  std::vector<uint8_t> tile_cell_count;
 };
 
 int LightCells::CellOf(const Eigen::Vector3f& u) {
@@ -239,6 +249,7 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
       d.stage.resize(static_cast<size_t>(cam.width) * cam.height * 4);
       d.material.resize(static_cast<size_t>(cam.width) * cam.height);
       d.light_cell.resize(static_cast<size_t>(cam.width) * cam.height);
+      d.stage_light.assign(static_cast<size_t>(cam.width) * cam.height, kAmbient);
       tbb::parallel_for(0, cam.height, [&](int y) {
         for (int x = 0; x < cam.width; ++x) {
           const size_t i = static_cast<size_t>(y) * cam.width + x;
@@ -252,7 +263,7 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
           }
           const Eigen::Vector3f dir = d.world_from_cam * Eigen::Vector3f(xn, yn, 1.0f);
           float t;
-          Eigen::Vector3f n, a;
+          Eigen::Vector3f n = Eigen::Vector3f::UnitZ(), a = kOutsideAlbedo;  // StageHit sets them
           StageHit(d.centre, dir, &t, &n, &a);
           d.material[i] = a == kFloorAlbedo ? 0 : (a == kBackdropAlbedo ? 1 : 2);
           if (t == kInf) {
@@ -266,8 +277,29 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
           d.stage[4 * i + 2] = so.z();
           d.stage[4 * i + 3] = std::max(0.0f, n.dot((kKeyLight - p).normalized()));
           d.light_cell[i] = static_cast<uint16_t>(LightCells::CellOf(so - kKeyLight));
+          // The light of a lit, unoccluded stage point, as the shading pass computes it (vis = 1).
+          if (d.stage[4 * i + 3] > 0) d.stage_light[i] += kKey * 1.0f * d.stage[4 * i + 3];
         }
       });
+      const int tw = (cam.width + kTile - 1) / kTile, th = (cam.height + kTile - 1) / kTile;
+      d.tile_cells.assign(static_cast<size_t>(tw) * th, {});
+      d.tile_cell_count.assign(static_cast<size_t>(tw) * th, 0);
+      for (int ty = 0; ty < th; ++ty)
+        for (int tx = 0; tx < tw; ++tx) {
+          const size_t t = static_cast<size_t>(ty) * tw + tx;
+          auto& cells = d.tile_cells[t];
+          uint8_t& count = d.tile_cell_count[t];
+          for (int y = ty * kTile; y < std::min(cam.height, ty * kTile + kTile); ++y)
+            for (int x = tx * kTile; x < std::min(cam.width, tx * kTile + kTile); ++x) {
+              const size_t i = static_cast<size_t>(y) * cam.width + x;
+              if (!(d.stage[4 * i + 3] > 0) || count > CameraData::kTileCells) continue;
+              if (std::find(cells.begin(), cells.begin() + std::min<int>(count, CameraData::kTileCells), d.light_cell[i]) !=
+                  cells.begin() + std::min<int>(count, CameraData::kTileCells))
+                continue;
+              if (count < CameraData::kTileCells) cells[count] = d.light_cell[i];
+              ++count;
+            }
+        }
     }
   }
 }
@@ -389,52 +421,50 @@ void Renderer::TileMask(const FrameGeometry& frame, int camera, std::vector<uint
   }
 }
 
+
 namespace {
 
-// A shaded 4×4 tile that no primary ray can hit an actor in, with the stage
-// precomputed: when no pixel of it can be in an actor's shadow either (its
-// light cell is clear), its pixels are the lit stage plus noise, computed here
-// with exactly the operations of the general path below (same image bit for
-// bit) but without setting up rays. False: some pixel needs a shadow ray;
-// nothing was written and the caller takes the general path.
-inline bool StageTileImpl(const float* stage, const uint8_t* material, const uint16_t* light_cell,
-                          const uint8_t* light_set, int w, int tx, int ty, int y1, float exposure, float sigma,
-                          uint64_t cam_key, const float* gauss, cv::Mat* mask, cv::Mat* rgb) {
+// A 4×4 tile of the precomputed stage that no primary ray through it can hit
+// an actor in (the caller checked the screen rectangles): when none of its lit
+// pixels' shadow rays can meet an actor either (its light cell is clear), the
+// tile is the lit stage, which the band buffers already hold (stage_light,
+// material), so it needs no rays and no per-pixel work before the exposure.
+inline bool StageTileMayBeShadowedScan(const float* stage, const uint16_t* light_cell, const uint8_t* light_set, int w,
+                                       int tx, int ty, int y1) {
   const int x1 = std::min(w, tx + kTile), yy1 = std::min(y1, ty + kTile);
   for (int y = ty; y < yy1; ++y) {
     for (int x = tx; x < x1; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
-      if (stage[4 * i + 3] > 0 && light_set[light_cell[i]]) return false;
+      if (stage[4 * i + 3] > 0 && light_set[light_cell[i]]) return true;
     }
   }
-  for (int y = ty; y < yy1; ++y) {
-    std::fill_n(mask->ptr<uint8_t>(y) + tx, x1 - tx, uint8_t{0});
-    uint8_t* px = rgb->ptr<uint8_t>(y) + 3 * tx;
-    for (int x = tx; x < x1; ++x, px += 3) {
-      const size_t i = static_cast<size_t>(y) * w + x;
-      const float* a = kAlbedo[material[i]].data();
-      float light = kAmbient;
-      const float key_factor = stage[4 * i + 3];
-      if (key_factor > 0) light += kKey * 1.0f * key_factor;  // lit side, unoccluded (vis = 1)
-      const float scale = light * exposure;
-      const uint64_t h = SplitMix(cam_key ^ (static_cast<uint64_t>(y) * 65536u + static_cast<uint64_t>(x)));
-      for (int c = 0; c < 3; ++c) {
-        const float val = a[c] * scale + sigma * gauss[(h >> (16 * c)) & 0xFFFF];
-        px[c] = static_cast<uint8_t>(std::clamp(val + 0.5f, 0.0f, 255.0f));
-      }
-    }
-  }
-  return true;
+  return false;
+}
+
+inline uint8_t StageMaterial(const Eigen::Vector3f& albedo) {
+  return albedo == kFloorAlbedo ? 0 : (albedo == kBackdropAlbedo ? 1 : 2);
 }
 
 }  // namespace
 
-bool Renderer::StageTile(const CameraData& cd, const uint8_t* light_set, int w, int tx, int ty, int y1, float exposure,
-                         float sigma, uint64_t cam_key, RenderedView* out) const {
-  return StageTileImpl(cd.stage.data(), cd.material.data(), cd.light_cell.data(), light_set, w, tx, ty, y1, exposure,
-                       sigma, cam_key, GaussTable(), &out->mask, &out->rgb);
+bool Renderer::StageTileMayBeShadowed(const CameraData& cd, const uint8_t* light_set, int w, int tx, int ty, int y1) {
+  const size_t t = static_cast<size_t>(ty / kTile) * ((w + kTile - 1) / kTile) + tx / kTile;
+  const int count = cd.tile_cell_count[t];
+  if (count > CameraData::kTileCells || ty + kTile > y1)  // many cells, or a band cut short: every pixel
+    return StageTileMayBeShadowedScan(cd.stage.data(), cd.light_cell.data(), light_set, w, tx, ty, y1);
+  for (int k = 0; k < count; ++k)
+    if (light_set[cd.tile_cells[t][k]]) return true;
+  return false;
 }
 
+// Per band of 4 rows: the geometric pass leaves each pixel's light (ambient +
+// key light with its shadow) and albedo (a stage material, or an actor's
+// interpolated colour) in band buffers — the precomputed stage as it is, rays
+// only where an actor or its shadow may be — and ExposeRow turns them into
+// RGB with exposure and noise for whole rows at once (16 pixels per step with
+// AVX-512). The bytes are those of the per-pixel code this replaced (the 1620
+// view hashes of tests/bench/sim/sim_view_bench --hashes over three motions,
+// six option sets and two resolutions; RenderTest.ExposeBuildsAgree).
 void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, int y0, int y1,
                           const std::vector<uint8_t>& tiles, RenderedView* out) const {
   const Camera& cam = cameras_[camera];
@@ -455,32 +485,41 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
   alignas(64) RTCRay16 sr;
   alignas(64) int valid[16];
   alignas(64) int svalid[16];
-  Eigen::Vector3f hit_a[16];
   float key_factor[16];
   bool lit_side[16];
   const bool cached = !cd.stage.empty();
-  const float* gauss = GaussTable();
   const Eigen::Vector3f sphere_c = 0.5f * (frame.lo + frame.hi);
   const float sphere_r2 = 0.25f * (frame.hi - frame.lo).squaredNorm() + 1e-4f;
   RTCIntersectContext ctx;
 
+  // Band buffers (kTile rows × w), ExposeRowArgs.
+  const size_t band = shade ? static_cast<size_t>(kTile) * w : 0;
+  std::vector<float> light(band), albedo_r(band), albedo_g(band), albedo_b(band);
+  std::vector<uint8_t> material(band);
+  float stage_albedo[3 * kExplicitAlbedo];
+  for (int m = 0; m < kExplicitAlbedo; ++m)
+    for (int c = 0; c < 3; ++c) stage_albedo[3 * m + c] = kAlbedo[m][c];
+
   const int tw = (w + kTile - 1) / kTile;
   const uint8_t* light_set = frame.light_cells.set.data();
   for (int ty = y0; ty < y1; ty += kTile) {
+    const int rows = std::min(kTile, y1 - ty);
+    for (int j = 0; j < rows; ++j) {
+      std::fill_n(out->mask.ptr<uint8_t>(ty + j), w, uint8_t{0});
+      if (shade && cached) {
+        const size_t row = static_cast<size_t>(ty + j) * w;
+        std::copy_n(cd.stage_light.data() + row, w, light.data() + static_cast<size_t>(j) * w);
+        std::copy_n(cd.material.data() + row, w, material.data() + static_cast<size_t>(j) * w);
+      }
+    }
     for (int tx = 0; tx < w; tx += kTile) {
       const bool in_rect = tiles[static_cast<size_t>(ty / kTile) * tw + tx / kTile] != 0;
-      if (!shade && !in_rect) {
-        for (int j = 0; j < kTile && ty + j < y1; ++j) {
-          uint8_t* m = out->mask.ptr<uint8_t>(ty + j);
-          for (int i = 0; i < kTile && tx + i < w; ++i) m[tx + i] = 0;
-        }
-        continue;
-      }
-      if (shade && !in_rect && cached && StageTile(cd, light_set, w, tx, ty, y1, exposure, sigma, cam_key, out)) continue;
+      if (!in_rect && (!shade || (cached && !StageTileMayBeShadowed(cd, light_set, w, tx, ty, y1))))
+        continue;  // mask 0; shaded: the lit stage already in the band buffers
       bool any_primary = false;
       // Outside the actors' screen rectangle with the stage precomputed, a
       // pixel needs no primary ray at all.
-      const bool need_rays = in_rect || cd.stage.empty();
+      const bool need_rays = in_rect || !cached;
       for (int l = 0; l < 16; ++l) {
         const int x = tx + (l & 3), y = ty + (l >> 2);
         const bool inside = x < w && y < y1;
@@ -525,7 +564,7 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
       for (int l = 0; l < 16; ++l) {
         const int x = tx + (l & 3), y = ty + (l >> 2);
         if (x >= w || y >= y1) continue;
-        out->mask.ptr<uint8_t>(y)[x] = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID ? 255 : 0;
+        if (rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) out->mask.ptr<uint8_t>(y)[x] = 255;
       }
       if (!shade) continue;
       // Surface points, normals (facing the camera) and albedo; shadow rays for
@@ -537,6 +576,7 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         lit_side[l] = false;
         key_factor[l] = 0;
         if (x >= w || y >= y1) continue;
+        const size_t b = static_cast<size_t>(y - ty) * w + x;  // band buffer index
         const Eigen::Vector3f o(rh.ray.org_x[l], rh.ray.org_y[l], rh.ray.org_z[l]);
         const Eigen::Vector3f d(rh.ray.dir_x[l], rh.ray.dir_y[l], rh.ray.dir_z[l]);
         const bool actor = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
@@ -544,16 +584,17 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
         if (actor) {
           const float t = rh.ray.tfar[l];
           const uint32_t f = rh.hit.primID[l];
-          const uint32_t a = indices_[3 * f], b = indices_[3 * f + 1], c = indices_[3 * f + 2];
+          const uint32_t a = indices_[3 * f], bb = indices_[3 * f + 1], c = indices_[3 * f + 2];
           const float u = rh.hit.u[l], v = rh.hit.v[l], s = 1.0f - u - v;
-          Eigen::Vector3f nrm(s * vn[3 * a] + u * vn[3 * b] + v * vn[3 * c],
-                              s * vn[3 * a + 1] + u * vn[3 * b + 1] + v * vn[3 * c + 1],
-                              s * vn[3 * a + 2] + u * vn[3 * b + 2] + v * vn[3 * c + 2]);
+          Eigen::Vector3f nrm(s * vn[3 * a] + u * vn[3 * bb] + v * vn[3 * c],
+                              s * vn[3 * a + 1] + u * vn[3 * bb + 1] + v * vn[3 * c + 1],
+                              s * vn[3 * a + 2] + u * vn[3 * bb + 2] + v * vn[3 * c + 2]);
           if (nrm.dot(d) > 0) nrm = -nrm;
           nrm.normalize();
-          hit_a[l] = Eigen::Vector3f(s * albedo_[3 * a] + u * albedo_[3 * b] + v * albedo_[3 * c],
-                                     s * albedo_[3 * a + 1] + u * albedo_[3 * b + 1] + v * albedo_[3 * c + 1],
-                                     s * albedo_[3 * a + 2] + u * albedo_[3 * b + 2] + v * albedo_[3 * c + 2]);
+          material[b] = kExplicitAlbedo;
+          albedo_r[b] = s * albedo_[3 * a] + u * albedo_[3 * bb] + v * albedo_[3 * c];
+          albedo_g[b] = s * albedo_[3 * a + 1] + u * albedo_[3 * bb + 1] + v * albedo_[3 * c + 1];
+          albedo_b[b] = s * albedo_[3 * a + 2] + u * albedo_[3 * bb + 2] + v * albedo_[3 * c + 2];
           const Eigen::Vector3f p = o + t * d;
           const Eigen::Vector3f to_light = kKeyLight - p;
           const float nl = nrm.dot(to_light);
@@ -561,16 +602,15 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
           key_factor[l] = nl / to_light.norm();
           so = p + 1e-3f * nrm;
         } else if (cached) {
-          const size_t i = static_cast<size_t>(y) * w + x;
-          const float* st = &cd.stage[4 * i];
-          hit_a[l] = kAlbedo[cd.material[i]];
+          const float* st = &cd.stage[4 * (static_cast<size_t>(y) * w + x)];  // material[b]: the band copy
           if (st[3] <= 0) continue;
           key_factor[l] = st[3];
           so = Eigen::Vector3f(st[0], st[1], st[2]);
         } else {
           float t;
-          Eigen::Vector3f nrm;
-          StageHit(o, d, &t, &nrm, &hit_a[l]);
+          Eigen::Vector3f nrm, albedo;
+          StageHit(o, d, &t, &nrm, &albedo);
+          material[b] = StageMaterial(albedo);
           if (t == kInf) continue;
           const Eigen::Vector3f p = o + t * d;
           const Eigen::Vector3f to_light = kKeyLight - p;
@@ -613,23 +653,36 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
       for (int l = 0; l < 16; ++l) {
         const int x = tx + (l & 3), y = ty + (l >> 2);
         if (x >= w || y >= y1) continue;
-        float light = kAmbient;
+        float lt = kAmbient;
         if (lit_side[l]) {
           const float vis = (svalid[l] && sr.tfar[l] < 0) ? shadow_keep : 1.0f;
-          light += kKey * vis * key_factor[l];
+          lt += kKey * vis * key_factor[l];
         }
-        const float scale = light * exposure;
-        const uint64_t h = SplitMix(cam_key ^ (static_cast<uint64_t>(y) * 65536u + static_cast<uint64_t>(x)));
-        uint8_t* px = out->rgb.ptr<uint8_t>(y) + 3 * x;
-        for (int c = 0; c < 3; ++c) {
-          const float val = hit_a[l][c] * scale + sigma * gauss[(h >> (16 * c)) & 0xFFFF];
-          px[c] = static_cast<uint8_t>(std::clamp(val + 0.5f, 0.0f, 255.0f));
-        }
+        light[static_cast<size_t>(y - ty) * w + x] = lt;
       }
+    }
+    if (!shade) continue;
+    for (int j = 0; j < rows; ++j) {
+      const size_t o = static_cast<size_t>(j) * w;
+      ExposeRowArgs row;
+      row.x0 = 0;
+      row.n = w;
+      row.y = ty + j;
+      row.light = light.data() + o;
+      row.material = material.data() + o;
+      row.r = albedo_r.data() + o;
+      row.g = albedo_g.data() + o;
+      row.b = albedo_b.data() + o;
+      row.stage_albedo = stage_albedo;
+      row.cam_key = cam_key;
+      row.exposure = exposure;
+      row.sigma = sigma;
+      row.gauss = GaussTable();
+      row.rgb = out->rgb.ptr<uint8_t>(ty + j);
+      ExposeRow(row);
     }
   }
 }
-
 void Renderer::RenderView(const FrameGeometry& frame, int camera, bool shade, RenderedView* out, bool parallel) const {
   const Camera& cam = cameras_[camera];
   if (out->mask.rows != cam.height || out->mask.cols != cam.width || out->mask.type() != CV_8UC1)

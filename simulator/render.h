@@ -3,7 +3,9 @@
 // cylinder backdrop) intersected analytically, shadow rays (rtcOccluded16)
 // toward the key light for every lit point whose shadow ray can reach the
 // actors' bounding box. The actors' BVH is rebuilt per frame; the stage needs
-// none. Parallel over cameras and row blocks with oneTBB.
+// none. Parallel over cameras and row blocks with oneTBB. Rays only where an
+// actor or its shadow may be: the rest of a view is the precomputed stage,
+// and exposure + noise run over whole rows (render_expose.h, AVX-512).
 #pragma once
 
 #include <cstdint>
@@ -77,8 +79,9 @@ class Renderer {
   // (the whole image when the box reaches behind the camera).
   void ScreenRect(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, int camera, int rect[4]) const;
   void TileMask(const FrameGeometry& frame, int camera, std::vector<uint8_t>* tiles) const;
-  bool StageTile(const CameraData& cd, const uint8_t* light_set, int w, int tx, int ty, int y1, float exposure,
-                 float sigma, uint64_t cam_key, RenderedView* out) const;
+  // A precomputed-stage tile outside the actors' screen rectangles: can a lit
+  // pixel of it be in an actor's shadow (its light cell is set)?
+  static bool StageTileMayBeShadowed(const CameraData& cd, const uint8_t* light_set, int w, int tx, int ty, int y1);
 
   const Scene& scene_;
   std::vector<Camera> cameras_;
