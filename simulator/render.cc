@@ -493,9 +493,14 @@ void Renderer::RenderRows(const FrameGeometry& frame, int camera, bool shade, in
   RTCIntersectContext ctx;
 
   // Band buffers (kTile rows × w), ExposeRowArgs.
+  // Kept per thread (no allocation per call: RenderView's parallel loop calls
+  // this once per 8 rows).
   const size_t band = shade ? static_cast<size_t>(kTile) * w : 0;
-  std::vector<float> light(band), albedo_r(band), albedo_g(band), albedo_b(band);
-  std::vector<uint8_t> material(band);
+  thread_local std::vector<float> light, albedo_r, albedo_g, albedo_b;
+  thread_local std::vector<uint8_t> material;
+  for (auto* v : {&light, &albedo_r, &albedo_g, &albedo_b})
+    if (v->size() < band) v->resize(band);
+  if (material.size() < band) material.resize(band);
   float stage_albedo[3 * kExplicitAlbedo];
   for (int m = 0; m < kExplicitAlbedo; ++m)
     for (int c = 0; c < 3; ++c) stage_albedo[3 * m + c] = kAlbedo[m][c];
