@@ -75,11 +75,12 @@ int PrintHashes(int frames, int width, int height, const std::string& motion) {
   return 0;
 }
 
-double ThreadCpuMs() {
+double CpuMs(clockid_t clock) {
   timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  clock_gettime(clock, &t);
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
+double ThreadCpuMs() { return CpuMs(CLOCK_THREAD_CPUTIME_ID); }
 
 }  // namespace
 
@@ -114,6 +115,7 @@ int main(int argc, char** argv) {
     for (int c = 0; c < cams; ++c) renderer.RenderView(*g, c, true, &views[c], false);
   }
   double pose_ms = 0, build_ms = 0, render_ms = 0;
+  const double process0 = CpuMs(CLOCK_PROCESS_CPUTIME_ID);
   for (int i = 0; i < frames; ++i) {
     double t0 = ThreadCpuMs();
     PosedScene posed = (*scene)->Pose(i / o.frame_rate);
@@ -126,6 +128,8 @@ int main(int argc, char** argv) {
     build_ms += t2 - t1;
     render_ms += t3 - t2;
   }
+  // All threads: Embree's builder may use oneTBB workers beside this thread.
+  const double process_ms = (CpuMs(CLOCK_PROCESS_CPUTIME_ID) - process0) / frames;
   // Parts of a view: primary rays alone (mask only), and the exposure + noise
   // pass alone (ExposeRow over every pixel of the 8 views).
   double mask_ms = 0, expose_ms = 0;
@@ -172,6 +176,7 @@ int main(int argc, char** argv) {
               pose_ms, build_ms, cams, render_ms, render_ms / cams);
   std::printf("    of which: primary rays + mask alone %.2f ms, exposure + noise alone %.2f ms (%s)\n", mask_ms,
               expose_ms, ExposeRowHasAvx512() ? "AVX-512" : "portable");
+  std::printf("  process CPU (all threads) per instant %.2f ms\n", process_ms);
   std::printf("  total            %7.2f ms  = %5.1f %% of a core at %.0f fps\n", total,
               total / (1000.0 / o.frame_rate) * 100.0, o.frame_rate);
   if (loop_only) return 0;
