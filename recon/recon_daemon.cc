@@ -97,6 +97,10 @@ Result<ReconOptions> ReconOptions::FromConfig(const StudioConfig& config) {
   HC_RETURN_IF_ERROR(ReadOptional(s, "calibration", where, &o.calibration));
   HC_RETURN_IF_ERROR(ReadOptional(s, "summary_interval_s", where, &o.summary_interval_s));
   HC_RETURN_IF_ERROR(ReadOptional(s, "epvh_parallel", where, &o.worker.epvh.parallel));
+  // One switch for oneTBB inside a frame: EPVH and the colour pass (its
+  // JPEG decodes and per-vertex visibility), so a room that runs its
+  // workers serial (many worker processes on few cores) runs them fully serial.
+  o.worker.colour_options.parallel = o.worker.epvh.parallel;
   HC_RETURN_IF_ERROR(ReadOptional(s, "adaptive_wait", where, &o.sequencer.adaptive_wait));
   // The live assembler adapts its deadline to the cameras' arrival spread
   // (recon/assembler.h) over the last 4 s of frames; deadline_ms is its cap.
@@ -421,7 +425,8 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
   while (!stop.load()) {
     auto r = transport::Receive(dealer_, std::chrono::milliseconds(push_.pending() > 0 ? 5 : options_.loop.poll_ms));
     if (r.ok()) {
-      auto mesh = worker_.ProcessMessage(r->bytes());
+      std::optional<v1::MeshFrame> notice;
+      auto mesh = worker_.ProcessMessage(r->bytes(), &notice);
       ++finished_;
       // Ask for the next frame before sending this one: the assembler can
       // route it while the mesh is on its way to the sequencer.
@@ -434,6 +439,14 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
         log->debug("{}: {}", options_.name, mesh.status().ToString());  // stale: counted, normal under overload
       } else {
         log->warn("{}: {}", options_.name, mesh.status().ToString());
+      }
+      if (notice) {
+        // The sequencer settles the frame at once instead of waiting for it.
+        if (Status s = push_.Send(kDropNoticeTopic, *notice); s.ok()) {
+          ++drop_notices_;
+        } else {
+          log->warn("{}: drop notice for frame {} not sent: {}", options_.name, notice->frame_id(), s.ToString());
+        }
       }
     } else if (r.status().code() == StatusCode::kDeadlineExceeded) {
       Report();  // idle heartbeat: the assembler (maybe restarted) knows this worker is free
@@ -451,8 +464,8 @@ Status WorkerDaemon::Run(const std::atomic<bool>& stop) {
       snapshot_ = worker_.summary();
     }
     if (ticker.Due()) {
-      log->info("{}: {}; sent {}, dropped at the push queue {}", options_.name, worker_.summary().ToString(),
-                push_.sent(), push_.dropped());
+      log->info("{}: {}; sent {} (drop notices {}), dropped at the push queue {}", options_.name,
+                worker_.summary().ToString(), push_.sent(), drop_notices_, push_.dropped());
     }
   }
   (void)push_.FlushUntil(Deadline(std::chrono::milliseconds(200)));
@@ -533,7 +546,11 @@ Status SequencerDaemon::Run(const std::atomic<bool>& stop) {
         return r.status().WithContext("sequencer receive");
       }
       if (!r->has_value()) break;
-      (void)sequencer_.AddMessage((*r)->bytes(), MonotonicNanos(), &ready);
+      if ((*r)->topic == kDropNoticeTopic) {
+        (void)sequencer_.AddDropNoticeMessage((*r)->bytes(), MonotonicNanos(), &ready);
+      } else {
+        (void)sequencer_.AddMessage((*r)->bytes(), MonotonicNanos(), &ready);
+      }
     }
     sequencer_.Poll(MonotonicNanos(), &ready);
     Publish(ready);
