@@ -10,6 +10,8 @@
 
 #include <time.h>
 
+#include <tbb/task_group.h>
+
 #include "core/clock.h"
 #include "tracking/eccentricity.h"
 #include "tracking/mesh_graph.h"
@@ -156,8 +158,15 @@ class SurfaceDistanceGrid {
     std::vector<uint32_t>& nearest = *nearest_;
     if (nearest[i] == kUnknown) {
       const Eigen::Vector3d centre = lo_ + cell_ * Eigen::Vector3d(c[0] + 0.5, c[1] + 0.5, c[2] + 0.5);
+      // A search bounded by the distance that decides "near" is several
+      // times cheaper than an open one (the kd-tree prunes every cell past
+      // the bound) and finds the same vertex when one is that close; only a
+      // centre beyond it needs the open search, for its nearest vertex's side.
+      const double bound = limit_ + radius_;
       double d2 = 0.0;
-      nearest[i] = index_.Nearest(centre, &d2);
+      uint32_t u = index_.NearestWithin(centre, bound * bound, &d2);
+      if (u == kUnknown) u = index_.Nearest(centre, &d2);
+      nearest[i] = u;
       (*distance_)[i] = static_cast<float>(std::sqrt(d2));
     }
     const double dc = (*distance_)[i];
@@ -201,44 +210,94 @@ class Segmenter {
         edge_(edge),
         eps_(eps),
         summary_(summary),
-        oracle_(mesh, scene, options.visibility_margin_edges * edge),
+        viewpoint_oracle_(mesh, scene, options.visibility_margin_edges * edge),
+        tip_oracle_(mesh, scene, options.visibility_margin_edges * edge),
         distance_grid_(mesh, surface_index, eps + 0.5 * edge),
         node_segments_(graph.num_nodes()) {}
 
   // Algorithm 1: viewpoints in order of ρ until no node is free.
+  //
+  // The next viewpoint depends only on which nodes the volumes so far took,
+  // not on their decomposition, so it is known as soon as a volume is grown:
+  // it is grown on a second thread while this one decomposes the current
+  // volume (in order, so segments, repeats and ids are as in a serial run).
+  // The two threads see the mesh through separate visibility caches (viewpoint
+  // volumes here, tips in the decomposition); visibility is a fixed function
+  // of viewpoint and vertex, so only the ray count can differ.
   void Run(const std::vector<double>& rho) {
     const size_t n = graph_.num_nodes();
     std::vector<uint32_t> order(n);
     std::iota(order.begin(), order.end(), 0u);
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return rho[a] > rho[b]; });
     std::vector<uint8_t> free(n, 1);
-    for (uint32_t w : order) {
-      if (!free[w]) continue;
+    size_t cursor = 0;
+    // The next free node in ρ order, or -1 when none is left (or the guard on
+    // the number of viewpoints stops the loop).
+    auto next_viewpoint = [&]() -> int64_t {
+      while (cursor < n && !free[order[cursor]]) ++cursor;
+      if (cursor >= n) return -1;
       if (summary_.viewpoints >= options_.max_viewpoints) {
         summary_.warnings.push_back("stopped after max_viewpoints=" + std::to_string(options_.max_viewpoints) +
                                     " viewpoints; remaining vertices were given their nearest segment");
-        break;
+        return -1;
       }
       ++summary_.viewpoints;
-      VisibleVolume vv = Grow(w, nullptr);
+      return order[cursor++];
+    };
+    int64_t w = next_viewpoint();
+    if (w < 0) return;
+    VisibleVolume vv = Grow(static_cast<uint32_t>(w), nullptr, viewpoint_oracle_);
+    while (true) {
       free[w] = 0;
       for (uint32_t x : vv.nodes) free[x] = 0;
+      const int64_t w_next = next_viewpoint();
+      VisibleVolume vv_next;
+      double wall_next = 0.0, cpu_next = 0.0;
+      tbb::task_group next_task;
+      if (w_next >= 0) {
+        next_task.run([&] {
+          const StageTimer timer;  // on the thread that grows it
+          vv_next = ComputeVisibleVolume(graph_, mesh_, viewpoint_oracle_, static_cast<uint32_t>(w_next), nullptr,
+                                         options_.visibility);
+          timer.AddTo(&wall_next, &cpu_next);
+        });
+      }
       if (vv.extent < options_.min_extent_epsilons * eps_) {
         ++summary_.rejected_volumes;
-        continue;
+      } else {
+        Decompose(vv, 0, SegmentKind::kConvexVolume);
       }
-      Decompose(vv, 0, SegmentKind::kConvexVolume);
+      const StageTimer wait;
+      next_task.wait();
+      // Time this thread spent waiting for the next volume counts as
+      // visibility here (the decomposition's share is taken from the rest).
+      wait.AddTo(&main_visibility_ms_, &main_visibility_cpu_ms_);
+      summary_.ms_visibility += wall_next;
+      summary_.cpu_ms_visibility += cpu_next;
+      if (w_next < 0) break;
+      w = w_next;
+      vv = std::move(vv_next);
     }
-    summary_.rays = oracle_.rays();
+    summary_.rays = viewpoint_oracle_.rays() + tip_oracle_.rays();
   }
 
   const std::vector<NodeSegment>& segments() const { return segments_; }
+  // Wall and thread-CPU milliseconds this thread spent growing volumes or
+  // waiting for one grown on the other thread.
+  double main_visibility_ms() const { return main_visibility_ms_; }
+  double main_visibility_cpu_ms() const { return main_visibility_cpu_ms_; }
 
  private:
-  VisibleVolume Grow(uint32_t viewpoint, const std::vector<uint8_t>* allowed) {
+  // On the calling thread (the first viewpoint and the tips of the decomposition).
+  VisibleVolume Grow(uint32_t viewpoint, const std::vector<uint8_t>* allowed, VisibilityOracle& oracle) {
     const StageTimer timer;
-    VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle_, viewpoint, allowed, options_.visibility);
-    timer.AddTo(&summary_.ms_visibility, &summary_.cpu_ms_visibility);
+    VisibleVolume vv = ComputeVisibleVolume(graph_, mesh_, oracle, viewpoint, allowed, options_.visibility);
+    double wall = 0.0, cpu = 0.0;
+    timer.AddTo(&wall, &cpu);
+    summary_.ms_visibility += wall;
+    summary_.cpu_ms_visibility += cpu;
+    main_visibility_ms_ += wall;
+    main_visibility_cpu_ms_ += cpu;
     return vv;
   }
 
@@ -388,7 +447,7 @@ class Segmenter {
     for (uint32_t x : vv.nodes) inside[x] = 1;
     for (uint32_t t : tips) {
       if (covered[t]) continue;
-      VisibleVolume sub = Grow(t, &inside);
+      VisibleVolume sub = Grow(t, &inside, tip_oracle_);
       ++summary_.tip_volumes;
       for (uint32_t x : sub.nodes) covered[x] = 1;
       if (sub.extent < options_.min_extent_epsilons * eps_) continue;
@@ -434,7 +493,10 @@ class Segmenter {
   const SegmentationOptions& options_;
   double edge_, eps_;
   SegmentationSummary& summary_;
-  VisibilityOracle oracle_;
+  // Separate caches: the viewpoint volumes are grown on a second thread
+  // while the decomposition grows its tips' volumes on this one.
+  VisibilityOracle viewpoint_oracle_, tip_oracle_;
+  double main_visibility_ms_ = 0.0, main_visibility_cpu_ms_ = 0.0;
   // The bridge limit is ε plus half an edge: the distance is taken to the
   // nearest vertex, an overestimate by at most about half an edge.
   SurfaceDistanceGrid distance_grid_;
@@ -488,7 +550,25 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
     return result;
   }
-  const TopologyReport topo = AnalyzeTopology(clean);
+  // The topology report only feeds warnings: it is computed on a second
+  // thread while the first one remeshes (both only read `clean`).
+  TopologyReport topo;
+  tbb::task_group topology_task;
+  topology_task.run([&] { topo = AnalyzeTopology(clean); });
+  StageTimer watch;
+  RemeshOptions simplify = options.remesh;
+  simplify.target_edge_length = options.target_edge_length;
+  if (simplify.target_edge_length <= 0.0) {
+    // Near-equilateral triangles, F ≈ 2V: area ≈ 2V · (√3/4) l².
+    const double area = clean.SurfaceArea();
+    simplify.target_edge_length =
+        std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(options.target_vertices)));
+  }
+  Result<SimplifiedMesh> remeshed = InvalidArgumentError("not remeshed");
+  if (simplify.target_edge_length > 0.0 && std::isfinite(simplify.target_edge_length)) {
+    remeshed = RemeshToEdgeLength(clean, simplify);
+  }
+  topology_task.wait();
   summary.components = topo.components;
   if (topo.boundary_edges > 0) {
     summary.warnings.push_back("mesh is not closed (" + std::to_string(topo.boundary_edges) +
@@ -505,22 +585,13 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
                                " connected components (several objects); each is segmented separately");
   }
 
-  // 1. Simplification (§2.5.1).
-  StageTimer watch;
-  RemeshOptions simplify = options.remesh;
-  simplify.target_edge_length = options.target_edge_length;
-  if (simplify.target_edge_length <= 0.0) {
-    // Near-equilateral triangles, F ≈ 2V: area ≈ 2V · (√3/4) l².
-    const double area = clean.SurfaceArea();
-    simplify.target_edge_length =
-        std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(options.target_vertices)));
-  }
+  // 1. Simplification (§2.5.1), started above.
   if (!(simplify.target_edge_length > 0.0) || !std::isfinite(simplify.target_edge_length)) {
     summary.warnings.push_back("mesh has zero surface area: nothing to segment");
     total.AddTo(&summary.ms_total, &summary.cpu_ms_total);
     return result;
   }
-  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, RemeshToEdgeLength(clean, simplify));
+  HC_ASSIGN_OR_RETURN(SimplifiedMesh simplified, std::move(remeshed));
   TriangleMesh& mesh = simplified.mesh;
   summary.simplified_vertices = mesh.num_vertices();
   summary.simplified_faces = mesh.num_faces();
@@ -541,8 +612,15 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
 
   // 2. Interior points (§2.4.1).
   watch.Reset();
-  HC_ASSIGN_OR_RETURN(RayScene scene, RayScene::Build(mesh.positions, mesh.faces));
+  // The BVH is built on a second thread while this one builds the vertex
+  // graph and the surface kd-tree (all three only read the mesh).
+  Result<RayScene> built = InternalError("embree: scene not built");
+  tbb::task_group scene_task;
+  scene_task.run([&] { built = RayScene::Build(mesh.positions, mesh.faces); });
   const VertexGraph vgraph = BuildVertexGraph(mesh);
+  const PointIndex surface_index(mesh.positions);
+  scene_task.wait();
+  HC_ASSIGN_OR_RETURN(RayScene scene, std::move(built));
   const InteriorPoints interior = ComputeInteriorPoints(mesh, vgraph, scene, options.interior);
   if (interior.misses * 10 > mesh.num_vertices()) {
     summary.warnings.push_back(std::to_string(interior.misses) + " of " + std::to_string(mesh.num_vertices()) +
@@ -552,7 +630,6 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
 
   // 3. Medial graph and surface rings.
   watch.Reset();
-  const PointIndex surface_index(mesh.positions);
   const MedialGraph graph = BuildMedialGraph(vgraph, interior, surface_index, edge, options.medial);
   summary.medial_nodes = graph.num_nodes();
   summary.medial_edges = graph.targets.size() / 2;
@@ -584,11 +661,19 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
   {
     // Greedy cover, smallest first (§3.4.1 applied to one frame).
     const auto& all = segmenter.segments();
+    // Each segment's surface as a set (order does not matter below): rings
+    // overlap, so duplicates are dropped with per-segment stamps, not a sort.
     std::vector<std::vector<uint32_t>> verts(all.size());
+    std::vector<uint32_t> stamp(nv, UINT32_MAX);
     for (size_t s = 0; s < all.size(); ++s) {
-      for (uint32_t x : all[s].nodes) verts[s].insert(verts[s].end(), graph.rings[x].begin(), graph.rings[x].end());
-      std::sort(verts[s].begin(), verts[s].end());
-      verts[s].erase(std::unique(verts[s].begin(), verts[s].end()), verts[s].end());
+      for (uint32_t x : all[s].nodes) {
+        for (uint32_t v : graph.rings[x]) {
+          if (stamp[v] != s) {
+            stamp[v] = static_cast<uint32_t>(s);
+            verts[s].push_back(v);
+          }
+        }
+      }
     }
     std::vector<size_t> order(all.size());
     std::iota(order.begin(), order.end(), size_t{0});
@@ -693,8 +778,8 @@ Result<SegmentationResult> SegmentConvex(const TriangleMesh& input, const Segmen
     double wall = 0.0, cpu = 0.0;
     watch.AddTo(&wall, &cpu);
     summary.ms_segment = wall;
-    summary.ms_decompose = std::max(0.0, wall - summary.ms_visibility);
-    summary.cpu_ms_decompose = std::max(0.0, cpu - summary.cpu_ms_visibility);
+    summary.ms_decompose = std::max(0.0, wall - segmenter.main_visibility_ms());
+    summary.cpu_ms_decompose = std::max(0.0, cpu - segmenter.main_visibility_cpu_ms());
   }
 
   // 6. Back to the input mesh: each input vertex follows the vertex it was
