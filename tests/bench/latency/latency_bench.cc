@@ -49,7 +49,7 @@
 //                      [--without-track] [--port-base P] [--first-address A]
 //                      [--timeout S] [--hullcast PATH] [--device aravis|hullcast]
 //                      [--source cameras|replay] [--recon KEY=VALUE]... [--nice N]
-//                      [--prerender FRAMES]
+//                      [--prerender FRAMES] [--serve KEY=VALUE]... (sim.serve keys)
 #include <signal.h>
 #include <time.h>
 #include <sys/resource.h>
@@ -110,6 +110,7 @@ struct Args {
   int prerender = 0;
   std::string source = "cameras";  // cameras (the whole room) | replay (the bench publishes the views)
   std::vector<std::string> recon;  // extra recon: keys, "key=value"
+  std::vector<std::string> serve;  // extra sim.serve: keys, "key=value" (e.g. prefetch_nice=5)
   int replay_distinct = 100;       // distinct rendered frames the replay cycles through
   // Nice value of the bench and so of the room it starts (children inherit
   // it). Negative (root) approximates a dedicated machine on this shared one:
@@ -144,6 +145,11 @@ bool ParseArgs(int argc, char** argv, Args* a) {
       ok = next(&kv) && kv.find('=') != std::string::npos;
       if (ok) a->recon.push_back(kv);
     }
+    else if (k == "--serve") {
+      std::string kv;
+      ok = next(&kv) && kv.find('=') != std::string::npos;
+      if (ok) a->serve.push_back(kv);
+    }
     else if (k == "--without-track") a->track = false;
     else ok = false;
     if (!ok) {
@@ -173,8 +179,12 @@ std::string RoomYaml(const Args& a, const fs::path& dir) {
   }
   y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: " << a.width << ", height: " << a.height
     << ", frame_rate: 25, empty_frames: 50, serve: {device: " << a.device
-    << ", prerender_frames: " << a.prerender << ", trigger_log: '"
-    << (dir / "triggers.jsonl").string() << "'}}\n";
+    << ", prerender_frames: " << a.prerender;
+  for (const std::string& kv : a.serve) {
+    const size_t eq = kv.find('=');
+    y << ", " << kv.substr(0, eq) << ": " << kv.substr(eq + 1);
+  }
+  y << ", trigger_log: '" << (dir / "triggers.jsonl").string() << "'}}\n";
   // frame_id_origin wall: room frame n is triggered at wall time n * 40 ms.
   y << "capture: {learn_frames: 20, frame_id_origin: wall, background_dir: '" << (dir / "backgrounds").string()
     << "', background: {mode: combined}}\n";
