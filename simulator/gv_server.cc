@@ -22,6 +22,7 @@
 #include <thread>
 
 #include <arv.h>
+#include <tbb/global_control.h>
 
 #include "core/clock.h"
 #include "core/log.h"
@@ -288,6 +289,12 @@ class ViewCache {
               cams, watch.ElapsedMs() * 1e-3, threads, bytes >> 20, failed.load());
   }
 
+  // The render threads above are the serve's parallelism: the renderer's
+  // oneTBB loops (RenderView's rows) run inline on each of them, not on
+  // oneTBB workers that would multiply the runnable threads again. Process-
+  // wide while the serve lives; the renderer's own Embree device no longer
+  // imposes it on every process that renders (simulator/render.cc).
+  tbb::global_control one_tbb_thread_{tbb::global_control::max_allowed_parallelism, 1};
   const GvFrameSource& source_;
   const bool prefetch_;
   const int ahead_;

@@ -194,9 +194,12 @@ Renderer::Renderer(const Scene& scene, const std::vector<Camera>& cameras, const
   // (binned SAH) takes ~6 ms, i.e. 3 % instead of 15 % of a core at 25 fps,
   // and the traversal of the rendered views costs about the same (measured
   // with tests/bench/sim). Hits do not depend on the builder: the images are
-  // bit-identical. threads=1: a build runs on the thread that needs it (the
-  // server's render threads are already one per core).
-  device_ = rtcNewDevice("tri_builder=morton,threads=1");
+  // bit-identical. No "threads=N": with oneTBB tasking Embree turns it into a
+  // process-wide tbb::global_control, so threads=1 made every oneTBB loop of
+  // a process that renders serial (EPVH and voxel carving in epvh_sim_bench
+  // ran on one core). The simulated cameras' serve caps oneTBB itself while
+  // it runs (ViewCache, gv_server.cc).
+  device_ = rtcNewDevice("tri_builder=morton");
   const TriangleMesh& rest = scene.rest();
   indices_.reserve(rest.num_faces() * 3);
   for (const Triangle& f : rest.faces)
