@@ -163,6 +163,12 @@ TEST(SequencerDaemon, WorkerDropNoticesReleaseLaterFramesWithoutTheWait) {
   EXPECT_EQ(ss.gaps, 0u);
   EXPECT_EQ(ss.published, 3u);
   EXPECT_EQ(ss.bad, 0u);
+  // The worker sends a notice before its snapshot counts the drop: poll.
+  auto counted = [&] {
+    const WorkerSummary w = (*worker)->Snapshot();
+    return w.stale == 1 && w.errors == 1 && w.built == 3;
+  };
+  for (Deadline d(5s); !counted() && !d.Expired();) std::this_thread::sleep_for(5ms);
   const WorkerSummary ws = (*worker)->Snapshot();
   EXPECT_EQ(ws.stale, 1u);
   EXPECT_EQ(ws.errors, 1u);
