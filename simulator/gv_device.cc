@@ -301,7 +301,18 @@ void GvDevice::Answer(int fd, const uint8_t* packet, size_t size, const void* fr
       const size_t count = length / 8;
       for (size_t i = 0; i < count; ++i) {
         const uint32_t address = Get32(data + 8 * i), value = Get32(data + 8 * i + 4);
-        arv_fake_camera_write_register(fake_, address, value);
+        if (address != ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE || value == 0) {
+          arv_fake_camera_write_register(fake_, address, value);
+          continue;
+        }
+        // A TriggerSoftware command only goes into the queue; the fake
+        // camera's register is left to outside writes (the Line0 emulation).
+        // Writing it too armed a second frame whenever the stream thread saw
+        // the register before the queued command (it takes an armed register
+        // with an empty queue for Line0), and for every Aravis retry of a
+        // command whose ack came late (a retry is not queued but re-armed the
+        // register): two frames and trigger indices for one command.
+        std::lock_guard<std::mutex> lock(stream_mu_);
         // Each TriggerSoftware command is one exposure, also when it arrives
         // while the previous frame is still being sent — but while another
         // one already waits behind that frame the sensor is busy and, as a
@@ -309,11 +320,9 @@ void GvDevice::Answer(int fd, const uint8_t* packet, size_t size, const void* fr
         // block id): a host whose frames fall behind gets fewer, never
         // ever-later ones. Aravis' retries of one command carry the same
         // request id and count once.
-        if (address == ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE && value != 0 &&
-            !(has_last_trigger_id_ && id == last_trigger_id_)) {
+        if (!(has_last_trigger_id_ && id == last_trigger_id_)) {
           has_last_trigger_id_ = true;
           last_trigger_id_ = id;
-          std::lock_guard<std::mutex> lock(stream_mu_);
           if (queued_trigger_ns_.size() >= kMaxWaitingTriggers) {
             std::lock_guard<std::mutex> counters_lock(counters_mu_);
             ++counters_.triggers_ignored;
@@ -395,10 +404,10 @@ void GvDevice::UpdateStream() {
     next_free_run_us_ = 0;
     // One frame per TriggerSoftware command (counted above), or one for the
     // register when it was set from outside (the Line0 emulation).
-    const bool armed = arv_fake_camera_check_and_acknowledge_software_trigger(fake_);
-    bool any = false;
+    bool armed = false, any = false;
     {
       std::lock_guard<std::mutex> lock(stream_mu_);
+      armed = arv_fake_camera_check_and_acknowledge_software_trigger(fake_);
       any = !queued_trigger_ns_.empty();
     }
     if (!any && armed) {
@@ -415,7 +424,6 @@ void GvDevice::UpdateStream() {
       SendFrame();
       if (arv_fake_camera_get_acquisition_status(fake_) == 0) break;
     }
-    (void)arv_fake_camera_check_and_acknowledge_software_trigger(fake_);  // counted in the queue above
     answering_trigger_ns_ = 0;
   } else if (arv_fake_camera_is_in_free_running_mode(fake_)) {
     // The fake camera's frame clock: AcquisitionFramePeriod on wall-clock multiples.
