@@ -94,9 +94,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Scene frames of empty stage the room opens on; the capture daemon learns
+// each camera's background from the first 20 frames that camera delivers.
+// 50 (2 s) was too short: in one --prerender 600 run three cameras finished
+// learning 3.2 s into the serve, i.e. from frames after the empty stage, and
+// 248 of 252 mesh frames came out empty (a view whose background holds the
+// actors sees no one, and an empty view carves its frustum). 125 = 5 s.
+constexpr int kEmptyFrames = 125;
+
 struct Args {
   int frames = 300;   // measured mesh frames (after the warm-up)
-  int warmup = 25;    // first mesh frames not measured (start-up transients)
+  // First mesh frames not measured: start-up transients and the empty stage
+  // (kEmptyFrames below; the first frames reach the client about 25 frames
+  // after the serve starts, so the window opens ~25 frames into the scene).
+  int warmup = 125;
   int width = 320, height = 240;
   bool track = true;
   int port_base = 18100;
@@ -178,7 +189,7 @@ std::string RoomYaml(const Args& a, const fs::path& dir) {
       << ", serial: " << serial << "}\n";
   }
   y << "sim: {motion: handshake, seed: 7, num_cameras: 8, layout: ring, width: " << a.width << ", height: " << a.height
-    << ", frame_rate: 25, empty_frames: 50, serve: {device: " << a.device
+    << ", frame_rate: 25, empty_frames: " << kEmptyFrames << ", serve: {device: " << a.device
     << ", prerender_frames: " << a.prerender;
   for (const std::string& kv : a.serve) {
     const size_t eq = kv.find('=');
