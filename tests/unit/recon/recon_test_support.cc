@@ -7,6 +7,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/calibration_io.h"
+#include "proto/convert.h"
+#include "proto/messages.h"
+#include "recon/contours.h"
 
 namespace hullcast::recon::testing {
 
@@ -113,6 +116,19 @@ MaskScore ScoreAgainstMask(const cv::Mat& raster, const cv::Mat& mask) {
   s.precision = r ? double(inter) / r : 1.0;
   s.recall = m ? double(inter) / m : 1.0;
   return s;
+}
+
+Result<v1::SilhouetteFrame> SilhouetteFrameOf(const std::string& camera_id, uint32_t camera_index,
+                                              const Camera& camera, const cv::Mat& mask) {
+  HC_ASSIGN_OR_RETURN(Contours contours, ExtractContours(mask));
+  v1::SilhouetteFrame f;
+  f.set_schema_version(proto::kSchemaVersion);
+  f.set_camera_id(camera_id);
+  f.set_camera_index(camera_index);
+  f.set_width(static_cast<uint32_t>(camera.width));
+  f.set_height(static_cast<uint32_t>(camera.height));
+  proto::SilhouetteToProto(contours.silhouette, &f);
+  return f;
 }
 
 }  // namespace hullcast::recon::testing

@@ -10,6 +10,7 @@
 #include "core/camera.h"
 #include "core/mesh.h"
 #include "core/status.h"
+#include "proto/hullcast.pb.h"
 
 namespace hullcast::recon::testing {
 
@@ -33,5 +34,11 @@ struct MaskScore {
   double recall = 0;     // mask pixels covered / mask pixels
 };
 MaskScore ScoreAgainstMask(const cv::Mat& raster, const cv::Mat& mask);
+
+// What a capture daemon publishes for one view: the contours of `mask`
+// (default ContourOptions) in a SilhouetteFrame with the camera's id, index
+// and image size; frame id and times are left to the caller.
+Result<v1::SilhouetteFrame> SilhouetteFrameOf(const std::string& camera_id, uint32_t camera_index,
+                                              const Camera& camera, const cv::Mat& mask);
 
 }  // namespace hullcast::recon::testing

@@ -33,16 +33,9 @@ TEST(SequencerDaemon, WorkerDropNoticesReleaseLaterFramesWithoutTheWait) {
   for (size_t i = 0; i < dino->size(); ++i) {
     const auto& v = (*dino)[i];
     cameras.push_back({CamId(i), v.camera});
-    auto contours = ExtractContours(v.mask);
-    ASSERT_TRUE(contours.ok()) << contours.status().ToString();
-    v1::SilhouetteFrame f;
-    f.set_schema_version(proto::kSchemaVersion);
-    f.set_camera_id(CamId(i));
-    f.set_camera_index(static_cast<uint32_t>(i));
-    f.set_width(static_cast<uint32_t>(v.camera.width));
-    f.set_height(static_cast<uint32_t>(v.camera.height));
-    proto::SilhouetteToProto(contours->silhouette, &f);
-    views.push_back(std::move(f));
+    auto f = testing::SilhouetteFrameOf(CamId(i), static_cast<uint32_t>(i), v.camera, v.mask);
+    ASSERT_TRUE(f.ok()) << f.status().ToString();
+    views.push_back(std::move(f).value());
   }
   // A ViewSet of `count` views (fewer than 2: the worker fails it), assembled `age` ago.
   auto set = [&](uint64_t id, size_t count, std::chrono::nanoseconds age) {
@@ -110,7 +103,7 @@ TEST(SequencerDaemon, WorkerDropNoticesReleaseLaterFramesWithoutTheWait) {
     }
   }
   ASSERT_FALSE(worker_id.empty()) << "no report from the worker";
-  for (Deadline d(10s); (*sequencer)->subscriptions() == 0 && !d.Expired();) std::this_thread::sleep_for(5ms);
+  for (Deadline d(10s); (*sequencer)->subscriptions() == 0 && !d.Expired();) std::this_thread::sleep_for(5ms);  // polling interval inside the deadline
   ASSERT_GT((*sequencer)->subscriptions(), 0);
 
   auto send = [&](const v1::ViewSet& s) {
@@ -157,7 +150,7 @@ TEST(SequencerDaemon, WorkerDropNoticesReleaseLaterFramesWithoutTheWait) {
   const double wait_ms = std::chrono::duration<double, std::milli>(kWait).count();
   EXPECT_LT(ms, 0.5 * wait_ms);
 
-  for (Deadline d(5s); (*sequencer)->Snapshot().worker_dropped < 2 && !d.Expired();) std::this_thread::sleep_for(5ms);
+  for (Deadline d(5s); (*sequencer)->Snapshot().worker_dropped < 2 && !d.Expired();) std::this_thread::sleep_for(5ms);  // polling interval inside the deadline
   const SequencerSummary ss = (*sequencer)->Snapshot();
   EXPECT_EQ(ss.worker_dropped, 2u);
   EXPECT_EQ(ss.gaps, 0u);
@@ -168,7 +161,7 @@ TEST(SequencerDaemon, WorkerDropNoticesReleaseLaterFramesWithoutTheWait) {
     const WorkerSummary w = (*worker)->Snapshot();
     return w.stale == 1 && w.errors == 1 && w.built == 3;
   };
-  for (Deadline d(5s); !counted() && !d.Expired();) std::this_thread::sleep_for(5ms);
+  for (Deadline d(5s); !counted() && !d.Expired();) std::this_thread::sleep_for(5ms);  // polling interval inside the deadline
   const WorkerSummary ws = (*worker)->Snapshot();
   EXPECT_EQ(ws.stale, 1u);
   EXPECT_EQ(ws.errors, 1u);

@@ -37,19 +37,12 @@ class WorkerTest : public ::testing::Test {
     for (size_t i = 0; i < views->size(); ++i) {
       const auto& v = (*views)[i];
       calibration_->push_back({CamId(i), v.camera});
-      auto contours = ExtractContours(v.mask);
-      ASSERT_TRUE(contours.ok()) << contours.status().ToString();
-      v1::SilhouetteFrame f;
-      f.set_schema_version(proto::kSchemaVersion);
-      f.set_camera_id(CamId(i));
-      f.set_camera_index(static_cast<uint32_t>(i));
-      f.set_frame_id(7);
-      f.set_width(static_cast<uint32_t>(v.camera.width));
-      f.set_height(static_cast<uint32_t>(v.camera.height));
-      f.set_receive_wall_ns(1000 + static_cast<int64_t>(i));
-      f.set_publish_wall_ns(2000 + static_cast<int64_t>(i));
-      proto::SilhouetteToProto(contours->silhouette, &f);
-      frames_->push_back(std::move(f));
+      auto f = testing::SilhouetteFrameOf(CamId(i), static_cast<uint32_t>(i), v.camera, v.mask);
+      ASSERT_TRUE(f.ok()) << f.status().ToString();
+      f->set_frame_id(7);
+      f->set_receive_wall_ns(1000 + static_cast<int64_t>(i));
+      f->set_publish_wall_ns(2000 + static_cast<int64_t>(i));
+      frames_->push_back(std::move(f).value());
     }
   }
   static void TearDownTestSuite() {
@@ -286,17 +279,11 @@ class WorkerColourTest : public ::testing::Test {
     const std::vector<Camera> cams = testing::RingRig(8, 3.0, 25, 300, 240, 240);
     for (size_t i = 0; i < cams.size(); ++i) {
       scene_->calibration.push_back({CamId(i), cams[i]});
-      auto contours = ExtractContours(testing::RenderMask(shape, cams[i]));
-      ASSERT_TRUE(contours.ok()) << contours.status().ToString();
-      v1::SilhouetteFrame f;
-      f.set_schema_version(proto::kSchemaVersion);
-      f.set_camera_id(CamId(i));
-      f.set_camera_index(static_cast<uint32_t>(i));
-      f.set_frame_id(3);
-      f.set_width(static_cast<uint32_t>(cams[i].width));
-      f.set_height(static_cast<uint32_t>(cams[i].height));
-      proto::SilhouetteToProto(contours->silhouette, &f);
-      scene_->frames.push_back(std::move(f));
+      auto f = testing::SilhouetteFrameOf(CamId(i), static_cast<uint32_t>(i), cams[i],
+                                          testing::RenderMask(shape, cams[i]));
+      ASSERT_TRUE(f.ok()) << f.status().ToString();
+      f->set_frame_id(3);
+      scene_->frames.push_back(std::move(f).value());
       scene_->images.push_back(testing::RenderColour(shape, kColours, cams[i]));
     }
   }

@@ -27,6 +27,29 @@ bool PollUntil(std::chrono::milliseconds budget, Pred pred) {
   return pred();
 }
 
+// A gateway on one upstream PUB carrying the mesh stream alone (no track,
+// health or native-client sockets), HTTP on an ephemeral port: for tests that
+// count mesh frames (the fixture subscribes twice to one PUB, which would
+// count every frame twice).
+struct MeshOnlyGateway {
+  std::optional<zmq::socket_t> upstream;
+  std::unique_ptr<Gateway> gateway;
+};
+Result<MeshOnlyGateway> StartMeshOnlyGateway() {
+  HC_ASSIGN_OR_RETURN(zmq::socket_t pub, transport::Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*"));
+  MeshOnlyGateway g;
+  g.upstream.emplace(std::move(pub));
+  GatewayOptions o;
+  o.mesh_endpoint = transport::LastEndpoint(*g.upstream);
+  o.track_endpoint.clear();
+  o.health_endpoint.clear();
+  o.client_pub.clear();
+  o.http_port = 0;
+  o.io_threads = 1;
+  HC_ASSIGN_OR_RETURN(g.gateway, Gateway::Start(o));
+  return g;
+}
+
 class GatewayTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -168,21 +191,10 @@ TEST_F(GatewayTest, TrackFramesReachWebSocketClients) {
 // Gap notice: a mesh frame whose previous_frame_id is not the id before it
 // tells the clients that the room dropped the frames in between.
 TEST(GatewayGaps, GapNoticeBeforeAFrameAfterUpstreamDrops) {
-  // Its own gateway on the mesh stream alone (the fixture subscribes twice
-  // to one PUB, which would count every frame twice).
-  auto pub = transport::Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*");
-  ASSERT_TRUE(pub.ok());
-  std::optional<zmq::socket_t> upstream_(std::move(pub).value());
-  GatewayOptions o;
-  o.mesh_endpoint = transport::LastEndpoint(*upstream_);
-  o.track_endpoint.clear();
-  o.health_endpoint.clear();
-  o.client_pub.clear();
-  o.http_port = 0;
-  o.io_threads = 1;
-  auto gw = Gateway::Start(o);
-  ASSERT_TRUE(gw.ok()) << gw.status().ToString();
-  std::unique_ptr<Gateway> gateway_ = std::move(gw).value();
+  auto room = StartMeshOnlyGateway();
+  ASSERT_TRUE(room.ok()) << room.status().ToString();
+  std::optional<zmq::socket_t>& upstream_ = room->upstream;
+  std::unique_ptr<Gateway>& gateway_ = room->gateway;
   testing::WsClientPool pool(1);
   ASSERT_TRUE(pool.Add(gateway_->http_port(), "raw").ok());
   ASSERT_TRUE(PollUntil(std::chrono::seconds(5), [&] { return gateway_->counters().ws_clients == 1; }));
@@ -213,19 +225,10 @@ TEST(GatewayGaps, GapNoticeBeforeAFrameAfterUpstreamDrops) {
 // Mesh frames are counted by hull: an empty one (nothing in view, EPVH's
 // closed flag false) is not a "not closed" one (proto/hull_kind.h).
 TEST(GatewayHulls, EmptyHullsAreCountedApartFromNotClosedOnes) {
-  auto pub = transport::Bind(zmq::socket_type::pub, "tcp://127.0.0.1:*");
-  ASSERT_TRUE(pub.ok());
-  std::optional<zmq::socket_t> upstream(std::move(pub).value());
-  GatewayOptions o;
-  o.mesh_endpoint = transport::LastEndpoint(*upstream);
-  o.track_endpoint.clear();
-  o.health_endpoint.clear();
-  o.client_pub.clear();
-  o.http_port = 0;
-  o.io_threads = 1;
-  auto gw = Gateway::Start(o);
-  ASSERT_TRUE(gw.ok()) << gw.status().ToString();
-  std::unique_ptr<Gateway> gateway = std::move(gw).value();
+  auto room = StartMeshOnlyGateway();
+  ASSERT_TRUE(room.ok()) << room.status().ToString();
+  std::optional<zmq::socket_t>& upstream = room->upstream;
+  std::unique_ptr<Gateway>& gateway = room->gateway;
   const TriangleMesh mesh = testing::SyntheticBody(0, 8, 8);
   // Slow joiner: closed frames until one arrives.
   uint64_t id = 0;
